@@ -1,0 +1,21 @@
+# Asymmetric double cone tumbler, chapter 3: one steep long cone, one short cone.
+scene:
+  family: adc
+  geometry:
+    cylinder_diameter: 0.16      # thesis chapter 4 mixer
+    cylinder_length: 0.04        # assumption (scenes.md)
+    steep_cone_half_angle: 20.0  # assumption (scenes.md): the mass-flow hopper angle of chapter 4
+    short_cone_half_angle: 45.0  # assumption (scenes.md)
+    opening: 0.025               # assumption (scenes.md)
+    fill_fraction: 0.35          # thesis table 3.2
+  mesh:
+    size: 0.006                  # assumption: as the drum
+    surface_size: 0.004          # assumption
+    transition: 0.03             # assumption
+material:
+  density: 1500.0                # thesis table 3.2
+  diameter: 0.9e-3               # thesis table 3.2
+operation:
+  rotation_speed: 0.3            # thesis table 3.2
+time:
+  end_time: 60.0                 # thesis 3.2

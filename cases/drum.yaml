@@ -1,0 +1,24 @@
+# Rotating drum, chapter 3 of the thesis (tables 3.1, 3.2), rolling regime at 0.3 rad/s.
+scene:
+  family: drum
+  geometry:
+    diameter: 0.2        # assumption (scenes.md): Fr = w^2 R/g = 9e-4 at 0.3 rad/s gives R = 0.1 m
+    fill_fraction: 0.35  # thesis table 3.2
+  mesh:
+    size: 0.006          # assumption: bulk size that keeps one revolution at minutes on 2 cores
+    surface_size: 0.004  # assumption: resolves the interface (eps_phi = h/2) at the initial surface
+    transition: 0.03     # assumption
+material:
+  density: 1500.0        # thesis table 3.2
+  diameter: 0.9e-3       # thesis table 3.2
+  friction: 0.5          # thesis table 3.1
+  theta_star: 12.0       # thesis table 3.1
+  eta0: 4.0              # thesis table 3.1
+  k0: 4.0                # thesis table 3.1
+  slip_ratio: 4.0        # thesis table 3.1
+physics:
+  segregation: false     # kinematic run: no omega field
+operation:
+  rotation_speed: 0.3    # thesis table 3.2
+time:
+  end_time: 60.0         # thesis 3.2

@@ -1,0 +1,20 @@
+# Symmetric double cone tumbler, chapter 3 (section through the cone axis, rotation about its centre).
+scene:
+  family: sdc
+  geometry:
+    cylinder_diameter: 0.16  # thesis chapter 4 mixer
+    cylinder_length: 0.04    # assumption (scenes.md): gives ~1.86 L in 3D, the chapter 4 volume
+    cone_half_angle: 45.0    # assumption (scenes.md): figure 3.2 dimensions lost
+    opening: 0.025           # assumption (scenes.md)
+    fill_fraction: 0.35      # thesis table 3.2
+  mesh:
+    size: 0.006              # assumption: as the drum
+    surface_size: 0.004      # assumption
+    transition: 0.03         # assumption
+material:
+  density: 1500.0            # thesis table 3.2
+  diameter: 0.9e-3           # thesis table 3.2
+operation:
+  rotation_speed: 0.3        # thesis table 3.2
+time:
+  end_time: 60.0             # thesis 3.2

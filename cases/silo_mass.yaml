@@ -1,0 +1,33 @@
+# Short silo in mass flow, chapter 5 (after Ketterhagen et al. 2007, ASTM D6940-style hopper).
+scene:
+  family: silo
+  regime: mass
+  axisymmetric: true           # assumption: the hopper is a body of revolution (thesis ran planar 2D)
+  geometry:
+    diameter: 0.1              # assumption (scenes.md): figure 5.1 dimensions lost
+    cylinder_height: 0.12         # assumption: room for the fill plus air
+    hopper_half_angle: 15.0       # assumption (scenes.md)
+    outlet_width: 0.025           # assumption (scenes.md): Beverloo gives about the imposed rate
+    fill_level: 0.206            # assumption: ~1 L of fill, 18 samples of 55 ml are discharged
+  mesh:
+    size: 0.004                # assumption: default resolution
+    outlet_size: 0.0015        # assumption: resolves the outlet shear zone
+    transition: 0.03           # assumption
+material:
+  density: 1450.0              # thesis table 5.1
+  diameter: 1.7e-3             # assumption: mass-weighted mean of d_c and d_f at omega0 = 0.2
+  fine_diameter: 1.16e-3       # thesis table 5.1 (size ratio 1.9)
+  coarse_diameter: 2.24e-3     # thesis table 5.1
+  mixture_diameter: true       # thesis 5.3: the rheology uses the mean diameter
+  eta0: 0.2                    # thesis 5.3
+physics:
+  segregation: true
+  segregation_params:
+    omega0: 0.2                # thesis 5.4.1
+    percolation:
+      law: thesis_K_of_omega   # thesis eq. 5.1 with the fit K = 7.9 (1 - omega) - 2.4
+operation:
+  outlet_mode: rate
+  outlet_rate: 1.5e-4           # thesis 5.2
+time:
+  end_time: 120.0              # assumption: longer than the discharge, which stops at 95 %

@@ -1,0 +1,287 @@
+"""YAML case file -> validated, resolved Case.
+
+Every check runs before anything is meshed or solved. A problem raises CaseError with the file, the
+key path and what is allowed; the CLI prints it and exits with status 2.
+"""
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Any, Dict, Iterable, List, Optional
+
+import yaml
+
+from . import schema
+from .schema import Param
+
+
+class CaseError(ValueError):
+    """A case that cannot be run: names the file, the key path and what is allowed."""
+
+    def __init__(self, source: str, path: str, message: str):
+        self.source, self.path, self.message = source, path, message
+        where = f"{source}: {path}: " if path else f"{source}: "
+        super().__init__(where + message)
+
+
+class Section(dict):
+    """A resolved case section: a dict whose keys also read as attributes (case.scene.mesh.size)."""
+
+    def __getattr__(self, key):
+        try:
+            return self[key]
+        except KeyError as exc:
+            raise AttributeError(key) from exc
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {k: (v.to_dict() if isinstance(v, Section) else copy.deepcopy(v)) for k, v in self.items()}
+
+
+class Case(Section):
+    """The resolved case: every schema key present, defaults filled in, values checked."""
+
+    source: str = "<case>"
+
+    @property
+    def is_tumbler(self) -> bool:
+        return self.scene.family in schema.TUMBLERS
+
+    @property
+    def is_silo(self) -> bool:
+        return self.scene.family in schema.SILOS
+
+    @property
+    def run_dir(self) -> Path:
+        return Path(self.output.directory or Path("runs") / self.name)
+
+    def scene_hash(self) -> str:
+        """Hash of everything that determines the mesh (the mesh cache key)."""
+        text = json.dumps(self.scene.to_dict(), sort_keys=True)
+        return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.to_dict(), sort_keys=False)
+
+
+# --------------------------------------------------------------------------------------------------
+# Loading
+# --------------------------------------------------------------------------------------------------
+def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
+    """Read, override (`key.path=value` strings) and validate a case file."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise CaseError(source, "", f"cannot read the case file ({exc.strerror})") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise CaseError(source, "", f"YAML syntax error{where}: {problem}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise CaseError(source, "", "the case must be a mapping of sections (scene, material, ...)")
+    apply_overrides(raw, overrides, source)
+    raw.setdefault("name", path.stem)
+    return resolve(raw, source)
+
+
+def apply_overrides(raw: Dict[str, Any], overrides: Iterable[str], source: str) -> None:
+    """Apply `--set key.path=value` overrides in place; values are parsed as YAML scalars."""
+    for item in overrides:
+        if "=" not in item:
+            raise CaseError(source, item, "an override must read key.path=value")
+        key, value = item.split("=", 1)
+        keys = key.strip().split(".")
+        try:
+            parsed = yaml.safe_load(value) if value.strip() else None
+        except yaml.YAMLError:
+            parsed = value
+        node = raw
+        for k in keys[:-1]:
+            if node.get(k) is None:
+                node[k] = {}
+            if not isinstance(node[k], dict):
+                raise CaseError(source, key, f"'{k}' is not a section")
+            node = node[k]
+        node[keys[-1]] = parsed
+
+
+def resolve(raw: Dict[str, Any], source: str = "<case>") -> Case:
+    """Validate `raw` against the schema and fill in defaults."""
+    scene_raw = raw.get("scene")
+    if not isinstance(scene_raw, dict):
+        raise CaseError(source, "scene", "missing required section (needs at least scene.family: "
+                        + "one of " + ", ".join(schema.FAMILIES) + ")")
+    family = _check_value(source, "scene.family", scene_raw.get("family", None), schema.SCENE["family"])
+    regime = _check_value(source, "scene.regime", scene_raw.get("regime", None), schema.SCENE["regime"])
+    geometry = schema.geometry_table(family, regime)
+    case = Case(_resolve_table(source, "", raw, schema.ROOT, geometry))
+    case.source = source
+    _cross_checks(case, source)
+    return case
+
+
+def _resolve_table(source: str, prefix: str, raw: Any, table: Dict[str, Any],
+                   geometry: Dict[str, Param]) -> Section:
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise CaseError(source, prefix.rstrip("."), f"must be a section (mapping), got {_kind(raw)}")
+    for key in raw:
+        if key not in table:
+            hint = difflib.get_close_matches(str(key), list(table), n=1, cutoff=0.5)
+            suggestion = f"; did you mean '{prefix}{hint[0]}'?" if hint else ""
+            raise CaseError(source, f"{prefix}{key}", "unknown key" + suggestion
+                            + " Allowed here: " + ", ".join(table))
+    out = Section()
+    for key, spec in table.items():
+        path = f"{prefix}{key}"
+        value = raw.get(key)
+        if isinstance(spec, dict):
+            out[key] = _resolve_table(source, path + ".", value, spec, geometry)
+        elif spec == "GEOMETRY":
+            out[key] = _resolve_table(source, path + ".", value, geometry, geometry)
+        else:
+            out[key] = _check_value(source, path, value if key in raw else None, spec,
+                                    given=key in raw)
+    return out
+
+
+def _kind(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list",
+            dict: "a mapping", type(None): "null"}.get(type(value), type(value).__name__)
+
+
+def _check_value(source: str, path: str, value: Any, p: Param, given: bool = True) -> Any:
+    if value is None:
+        if p.required:
+            raise CaseError(source, path, f"missing required key; allowed: {p.allowed()}")
+        if given and not p.optional and p.default is not None:
+            raise CaseError(source, path, f"must not be null; allowed: {p.allowed()}")
+        return copy.deepcopy(p.default)
+    bad = CaseError(source, path, f"got {_kind(value)} {value!r}; allowed: {p.allowed()}")
+    if p.kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad
+        value = float(value)
+        if not math.isfinite(value):
+            raise bad
+    elif p.kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise bad
+    elif p.kind == "bool":
+        if not isinstance(value, bool):
+            raise bad
+    elif p.kind == "str":
+        if not isinstance(value, str):
+            raise bad
+        if p.choices is not None and value not in p.choices:
+            hint = difflib.get_close_matches(value, p.choices, n=1, cutoff=0.5)
+            raise CaseError(source, path, f"unknown value {value!r}"
+                            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                            + f"; allowed: {p.allowed()}")
+        return value
+    elif p.kind == "list":
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise bad
+        for v in value:
+            if p.choices is not None and v not in p.choices:
+                raise CaseError(source, path, f"unknown entry {v!r}; allowed: {p.allowed()}")
+        return list(value)
+    elif p.kind == "mapping":
+        if not isinstance(value, dict):
+            raise bad
+        return dict(value)
+    if p.gt is not None and not value > p.gt or p.ge is not None and not value >= p.ge \
+            or p.lt is not None and not value < p.lt or p.le is not None and not value <= p.le:
+        raise CaseError(source, path, f"value {value!r} out of range; allowed: {p.allowed()}")
+    return value
+
+
+# --------------------------------------------------------------------------------------------------
+# Checks across keys
+# --------------------------------------------------------------------------------------------------
+def _cross_checks(case: Case, source: str) -> None:
+    def fail(path: str, message: str):
+        raise CaseError(source, path, message)
+
+    sc, g, mat, ph = case.scene, case.scene.geometry, case.material, case.physics
+    if case.is_tumbler:
+        if sc.regime is not None:
+            fail("scene.regime", f"only silos have a flow regime; family {sc.family!r} takes none")
+        if sc.axisymmetric:
+            fail("scene.axisymmetric", f"tumblers are planar; family {sc.family!r} cannot be axisymmetric")
+        if "opening" in g and g.opening >= g.cylinder_diameter:
+            fail("scene.geometry.opening", "must be smaller than scene.geometry.cylinder_diameter")
+    else:
+        if sc.regime is None:
+            sc["regime"] = "funnel"
+        if g.outlet_width >= g.diameter:
+            fail("scene.geometry.outlet_width", f"must be smaller than the diameter ({g.diameter:g} m)")
+        from .geometry.silo import silo_height  # the geometry module owns the shape
+        top = silo_height(g)
+        if g.fill_level >= top:
+            fail("scene.geometry.fill_level", f"must lie below the silo top at {top:g} m")
+        if case.operation.outlet_rate is None:
+            case.operation["outlet_rate"] = schema.DEFAULT_OUTLET_RATE[sc.regime]
+
+    if mat.fine_diameter is not None and mat.coarse_diameter is not None \
+            and mat.fine_diameter >= mat.coarse_diameter:
+        fail("material.fine_diameter", f"d_f = {mat.fine_diameter:g} m must be smaller than "
+             f"material.coarse_diameter d_c = {mat.coarse_diameter:g} m")
+    if ph.segregation:
+        for key in ("fine_diameter", "coarse_diameter"):
+            if mat[key] is None:
+                fail(f"material.{key}", "required when physics.segregation is true (a number > 0)")
+        if not ph.flow:
+            fail("physics.segregation", "needs physics.flow (the shear rate drives percolation)")
+    elif mat.mixture_diameter:
+        fail("material.mixture_diameter", "needs physics.segregation: true (no omega field otherwise)")
+    if ph.temperature and not ph.flow:
+        fail("physics.temperature", "needs physics.flow: true")
+    if case.is_silo and not ph.interface:
+        fail("physics.interface", "a discharging silo has a moving free surface: must be true")
+
+    if sc.mesh.size is None:
+        sc.mesh["size"] = schema.MESH_SIZE_DEFAULTS[sc.family]
+    if case.output.fields is None:
+        case.output["fields"] = available_fields(case)
+
+    t = case.time
+    if not t.dt_min <= t.dt_initial <= t.dt_max:
+        fail("time.dt_initial", f"must satisfy time.dt_min ({t.dt_min:g}) <= dt_initial <= time.dt_max "
+             f"({t.dt_max:g})")
+    needs_segregation = {"omega", "mean_diameter"} & set(case.output.fields)
+    if needs_segregation and not ph.segregation:
+        fail("output.fields", f"{sorted(needs_segregation)} need physics.segregation: true")
+    if "u_lab" in case.output.fields and not case.is_tumbler:
+        fail("output.fields", "'u_lab' is the tumbler lab-frame velocity; silos have none")
+    if not ph.interface and "phi" in case.output.fields:
+        fail("output.fields", "'phi' needs physics.interface: true")
+    if case.output.data is not None:
+        data = Path(case.output.data)
+        if not data.is_absolute() and not data.is_file():
+            data = Path(source).parent / data
+        if not data.is_file():
+            fail("output.data", f"no such file {case.output.data!r}")
+        case.output["data"] = str(data)
+
+
+def available_fields(case: Case) -> List[str]:
+    """The output fields the case's active blocks can produce."""
+    ph = case.physics
+    fields = ["u"] + (["u_lab"] if case.is_tumbler else []) + ["p"]
+    fields += ["theta"] if ph.temperature else []
+    fields += ["phi"] if ph.interface else []
+    fields += ["eta", "shear_rate", "inertial_number"]
+    fields += ["omega", "mean_diameter"] if ph.segregation else []
+    return fields

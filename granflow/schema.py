@@ -1,0 +1,355 @@
+"""The case schema: every parameter of granflow with its type, default, unit, allowed range and source.
+
+This module is the single source of truth for parameters. `case.py` validates YAML against it, the
+physics modules read values from the resolved Case, and `granflow schema --markdown` generates the
+README's case reference from it, so documentation cannot drift from the code.
+
+Where a default is not from the thesis, its `source` says "assumption" and why.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple
+
+FAMILIES = ("drum", "sdc", "adc", "silo", "tall_silo")
+TUMBLERS = ("drum", "sdc", "adc")
+SILOS = ("silo", "tall_silo")
+REGIMES = ("funnel", "mass")
+PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_theory", "bridgwater")
+CONCENTRATION_FACTORS = ("one_minus_omega", "critical_fraction")
+OUTLET_MODES = ("rate", "beverloo")
+FIELD_NAMES = ("u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number", "omega",
+               "mean_diameter")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One case parameter.
+
+    kind: "float", "int", "bool", "str", "mapping" (free key/value pairs), "list" (of `choices`).
+    gt/ge/lt/le bound numbers; choices bound strings and list items; optional allows null.
+    """
+    kind: str
+    default: Any
+    unit: str = "-"
+    doc: str = ""
+    source: str = ""
+    gt: Optional[float] = None
+    ge: Optional[float] = None
+    lt: Optional[float] = None
+    le: Optional[float] = None
+    choices: Optional[Tuple[str, ...]] = None
+    optional: bool = False
+    required: bool = False
+
+    def allowed(self) -> str:
+        """Human-readable statement of the allowed values, used in error messages and docs."""
+        if self.choices is not None:
+            what = "one of " if self.kind != "list" else "a list of "
+            return what + ", ".join(repr(c) for c in self.choices)
+        parts = []
+        if self.gt is not None:
+            parts.append(f"> {self.gt:g}")
+        if self.ge is not None:
+            parts.append(f">= {self.ge:g}")
+        if self.lt is not None:
+            parts.append(f"< {self.lt:g}")
+        if self.le is not None:
+            parts.append(f"<= {self.le:g}")
+        kind = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
+                "mapping": "a mapping of key: value"}.get(self.kind, self.kind)
+        text = kind + (" " + " and ".join(parts) if parts else "")
+        if self.optional:
+            text += " (or null)"
+        return text
+
+
+def F(default, unit="-", doc="", source="", **kw) -> Param:
+    return Param("float", default, unit, doc, source, **kw)
+
+
+def I(default, unit="-", doc="", source="", **kw) -> Param:  # noqa: E743 - short constructor name
+    return Param("int", default, unit, doc, source, **kw)
+
+
+def B(default, doc="", source="") -> Param:
+    return Param("bool", default, "-", doc, source)
+
+
+def S(default, doc="", choices=None, source="", **kw) -> Param:
+    return Param("str", default, "-", doc, source, choices=choices, **kw)
+
+
+# --------------------------------------------------------------------------------------------------
+# Scene geometry: one table per family (scenes.md). Silo defaults that depend on the regime are in
+# REGIME_DEFAULTS and override the family table.
+# --------------------------------------------------------------------------------------------------
+GEOMETRY: Dict[str, Dict[str, Param]] = {
+    "drum": {
+        "diameter": F(0.2, "m", "drum inner diameter D", gt=0,
+                      source="assumption (scenes.md): Fr = 9e-4 at 0.3 rad/s gives R = 0.1 m"),
+        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
+                           source="thesis table 3.2"),
+    },
+    "sdc": {
+        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
+        "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
+                             source="assumption (scenes.md): gives ~1.86 L in 3D"),
+        "cone_half_angle": F(45.0, "deg", "half-angle of both cones", gt=0, lt=90,
+                             source="assumption (scenes.md)"),
+        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
+                     source="assumption (scenes.md)"),
+        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
+                           source="thesis table 3.2"),
+    },
+    "adc": {
+        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
+        "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
+                             source="assumption (scenes.md)"),
+        "steep_cone_half_angle": F(20.0, "deg", "half-angle of the long, steep cone", gt=0, lt=90,
+                                   source="assumption (scenes.md): mass-flow hopper angle of ch. 4"),
+        "short_cone_half_angle": F(45.0, "deg", "half-angle of the short cone", gt=0, lt=90,
+                                   source="assumption (scenes.md)"),
+        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
+                     source="assumption (scenes.md)"),
+        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
+                           source="thesis table 3.2"),
+    },
+    "silo": {
+        "diameter": F(0.1, "m", "cylinder diameter (planar: width)", gt=0,
+                      source="assumption (scenes.md)"),
+        "cylinder_height": F(0.2, "m", "height of the vertical section above the hopper", gt=0,
+                             source="assumption: room for ~1 L of fill plus air"),
+        "hopper_half_angle": F(60.0, "deg", "hopper half-angle from the vertical", gt=0, lt=90,
+                               source="assumption (scenes.md): 60 funnel, 15 mass"),
+        "outlet_width": F(0.012, "m", "outlet diameter (planar: width)", gt=0,
+                          source="assumption (scenes.md): 12 mm funnel, 25 mm mass"),
+        "fill_level": F(0.153, "m", "initial fill height above the outlet", gt=0,
+                        source="assumption: ~1 L in the axisymmetric silo (18 x 55 ml discharged)"),
+    },
+    "tall_silo": {
+        "diameter": F(0.15, "m", "cylinder diameter (planar: width)", gt=0,
+                      source="assumption (scenes.md)"),
+        "cylinder_height": F(0.6, "m", "height of the vertical section above the hopper", gt=0,
+                             source="assumption (scenes.md)"),
+        "hopper_half_angle": F(None, "deg", "hopper half-angle from the vertical; null = flat bottom",
+                               gt=0, lt=90, optional=True,
+                               source="assumption (scenes.md): funnel flat bottom, mass 15 deg"),
+        "outlet_width": F(0.02, "m", "outlet diameter (planar: width)", gt=0,
+                          source="assumption (scenes.md): 20 mm funnel, 30 mm mass"),
+        "fill_level": F(0.5, "m", "initial fill height above the outlet", gt=0,
+                        source="assumption: 0.1 m of air above the fill in the cylinder"),
+    },
+}
+
+REGIME_DEFAULTS: Dict[str, Dict[str, Dict[str, Any]]] = {
+    "silo": {
+        "funnel": {"hopper_half_angle": 60.0, "outlet_width": 0.012, "cylinder_height": 0.2,
+                   "fill_level": 0.153},
+        "mass": {"hopper_half_angle": 15.0, "outlet_width": 0.025, "cylinder_height": 0.12,
+                 "fill_level": 0.206},
+    },
+    "tall_silo": {
+        "funnel": {"hopper_half_angle": None, "outlet_width": 0.02, "fill_level": 0.5},
+        "mass": {"hopper_half_angle": 15.0, "outlet_width": 0.03, "fill_level": 0.724},
+    },
+}
+
+# Default element sizes per family (m): the finest that keeps a default run at minutes on 2 cores.
+MESH_SIZE_DEFAULTS = {"drum": 0.006, "sdc": 0.006, "adc": 0.006, "silo": 0.004, "tall_silo": 0.008}
+
+MESH: Dict[str, Param] = {
+    "size": F(None, "m", "element size in the bulk; null = family default "
+              + ", ".join(f"{k} {v:g}" for k, v in MESH_SIZE_DEFAULTS.items()), gt=0, optional=True),
+    "wall_size": F(None, "m", "element size at walls; null = no wall refinement", gt=0, optional=True),
+    "outlet_size": F(None, "m", "element size at the outlet; null = no outlet refinement", gt=0,
+                     optional=True),
+    "surface_size": F(None, "m", "element size at the initial free surface; null = no refinement",
+                      gt=0, optional=True),
+    "transition": F(0.02, "m", "distance over which a refined size grows back to `size`", gt=0),
+}
+
+SCENE: Dict[str, Any] = {
+    "family": S(None, "scene family", choices=FAMILIES, required=True),
+    "regime": S(None, "silo flow regime (selects the regime's geometry defaults); silos only",
+                choices=REGIMES, optional=True),
+    "axisymmetric": B(False, "silos only: solve the r-z half-section (r >= 0, weight 2 pi r)"),
+    "geometry": "GEOMETRY",   # family-dependent table above
+    "mesh": MESH,
+}
+
+MATERIAL: Dict[str, Param] = {
+    "density": F(1500.0, "kg/m^3", "bulk density of the granular material rho_g", gt=0,
+                 source="thesis table 3.2"),
+    "diameter": F(0.9e-3, "m", "particle diameter d used by the rheology when no mixture is modelled",
+                  gt=0, source="thesis table 3.2"),
+    "fine_diameter": F(None, "m", "fine particle diameter d_f (segregation)", gt=0, optional=True),
+    "coarse_diameter": F(None, "m", "coarse particle diameter d_c (segregation)", gt=0, optional=True),
+    "mixture_diameter": B(False, "rheology uses the local <d> = omega d_f + (1-omega) d_c"),
+    "friction": F(0.5, "-", "effective friction coefficient mu = tan(internal friction angle)", gt=0,
+                  source="thesis table 3.1"),
+    "theta_star": F(12.0, "m^2/s^2", "granular temperature scale theta*", gt=0,
+                    source="thesis table 3.1"),
+    "eta0": F(4.0, "1/s", "viscosity pre-factor eta_0 (R1)", gt=0,
+              source="thesis table 3.1 (tumblers); 0.2 for silos, section 5.3"),
+    "k0": F(4.0, "1/s", "fluctuation-energy conductivity pre-factor k0, k' = k0 rho_g d^2", ge=0,
+            source="thesis table 3.1"),
+    "slip_ratio": F(4.0, "-", "Navier slip length over particle diameter lambda/d", gt=0,
+                    source="thesis table 3.1 (300 for the Ding validation drum)"),
+    "air_density": F(1.2, "kg/m^3", "air density rho_a", gt=0),
+    "air_viscosity": F(1.8e-5, "Pa s", "air viscosity eta_a (raise for conditioning; report it)", gt=0),
+}
+
+RHEOLOGY: Dict[str, Param] = {
+    "eta_max": F(1.0e5, "Pa s", "smooth cap of eta_g(theta) (static material creeps at ~mu p/eta_max)",
+                 gt=0, source="assumption (model.md): measure its effect"),
+    "shear_rate_floor": F(1.0e-3, "1/s", "gamma_dot_0 in |gamma_dot| = sqrt(2D:D + gamma_dot_0^2)", gt=0,
+                          source="model.md default"),
+    "theta_min": F(0.05, "m^2/s^2", "lower bound kept on theta", gt=0,
+                   source="assumption: exp(theta*/theta_min) far beyond eta_max"),
+    "theta_initial": F(0.3, "m^2/s^2", "initial (static) granular temperature theta_0", gt=0,
+                       source="assumption (model.md): static zones sit below 0.5"),
+}
+
+PERCOLATION: Dict[str, Param] = {
+    "law": S("thesis_K_of_omega", "percolation velocity law", choices=PERCOLATION_LAWS),
+    "K": F(2.0, "-", "constant K of thesis_linear / thesis_power", ge=0,
+           source="assumption: order of the thesis fig. 5.7 optimal K"),
+    "K_T": F(-2.4, "-", "intrinsic part of K(omega) = K_S (1-omega) + K_T", source="thesis eq. 5.1 fit"),
+    "K_S": F(7.9, "-", "concentration part of K(omega)", source="thesis eq. 5.1 fit"),
+    "exponent": F(1.5, "-", "shear-rate exponent n of thesis_power", gt=0, source="thesis 5.5.3"),
+    "A": F(0.7, "-", "cage-theory pre-factor A", ge=0, source="thesis eq. 6.25"),
+    "k": F(1.2, "-", "cage-theory k", gt=0, source="thesis eq. 6.25"),
+    "m": F(3.0, "-", "cage-theory m", gt=0, source="thesis eq. 6.25"),
+    "void_fraction": F(0.4, "-", "cage-theory void fraction epsilon", gt=0, lt=1,
+                       source="thesis eq. 6.25"),
+    "A_b": F(-8.0, "-", "Bridgwater exponent A_b", source="thesis eq. 6.4"),
+    "concentration": S("one_minus_omega", "concentration factor f(omega)",
+                       choices=CONCENTRATION_FACTORS),
+}
+
+SEGREGATION: Dict[str, Param] = {
+    "omega0": F(0.2, "-", "initial uniform fines mass fraction", ge=0, le=1),
+    "diffusivity": F(1.0e-7, "m^2/s", "numerical diffusion D_omega (no physical meaning; measured)", ge=0,
+                     source="assumption: small against S H for the default scenes"),
+    "percolation": PERCOLATION,
+}
+
+INTERFACE: Dict[str, Param] = {
+    "thickness": F(None, "m", "eps_phi; null = half the bulk element size", gt=0, optional=True),
+    "reinit_speed": F(None, "m/s", "gamma_r; null = scene velocity scale", gt=0, optional=True),
+}
+
+PHYSICS: Dict[str, Any] = {
+    "flow": B(True, "mass + momentum (M1, M2)"),
+    "temperature": B(True, "granular temperature (T1)"),
+    "interface": B(True, "level set phi (L1); off means the domain is all granular"),
+    "segregation": B(False, "fines fraction omega (S1, S2)"),
+    "gravity": F(9.81, "m/s^2", "|g|", gt=0),
+    "coriolis": B(False, "tumblers: add -2 rho Omega x u"),
+    "centrifugal": B(False, "tumblers: add -rho Omega x (Omega x x)"),
+    "rheology": RHEOLOGY,
+    "interface_params": INTERFACE,
+    "segregation_params": SEGREGATION,
+}
+
+OPERATION: Dict[str, Param] = {
+    "rotation_speed": F(0.3, "rad/s", "tumblers: rotation speed omega (sign sets the sense)",
+                        source="thesis table 3.2"),
+    "outlet_mode": S("rate", "silos: outlet velocity from an imposed rate or Beverloo's law",
+                     choices=OUTLET_MODES),
+    "outlet_rate": F(None, "m^3/s", "silos: imposed volumetric rate; null = regime default "
+                     "(2.2e-5 funnel, 1.5e-4 mass, thesis 5.2)", gt=0, optional=True),
+    "planar_depth": F(None, "m", "planar silos: the depth the rate is per; null = the silo diameter",
+                      gt=0, optional=True),
+    "beverloo_C": F(0.58, "-", "Beverloo coefficient C", gt=0, source="Nedderman (2005)"),
+    "beverloo_k": F(1.5, "-", "Beverloo empty-annulus coefficient k", ge=0, source="Nedderman (2005)"),
+    "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the initial mass discharged", gt=0,
+                       le=1),
+}
+
+TIME: Dict[str, Param] = {
+    "end_time": F(60.0, "s", "simulated end time", gt=0, source="thesis 3.2 (60 s tumbler runs)"),
+    "dt_initial": F(1.0e-3, "s", "first time step", gt=0),
+    "dt_min": F(1.0e-6, "s", "smallest step before the run stops as failed", gt=0),
+    "dt_max": F(0.05, "s", "largest step", gt=0),
+    "cfl": F(None, "-", "optional bound on max|u| dt / h", gt=0, optional=True),
+    "growth": F(1.25, "-", "dt growth factor after an easy step", gt=1),
+    "cut": F(0.5, "-", "dt factor after a failed step", gt=0, lt=1),
+    "target_iterations": I(4, "-", "Newton iterations per step the controller aims at", gt=0),
+}
+
+OUTPUT: Dict[str, Any] = {
+    "directory": S(None, "run directory; null = runs/<case name>", optional=True),
+    "interval": F(0.5, "s", "simulated time between field outputs", gt=0),
+    "fields": Param("list", None, "-", "fields written to fields.xdmf; null = all the active blocks "
+                    "produce", choices=FIELD_NAMES, optional=True),
+    "checkpoint_steps": I(50, "-", "checkpoint every N accepted steps", gt=0),
+    "checkpoint_minutes": F(10.0, "min", "and at least every this many wall-clock minutes", gt=0),
+    "samples": I(18, "-", "silos: number of equal-volume outlet samples", gt=0,
+                 source="thesis 5.4.1"),
+    "sample_volume": F(55e-6, "m^3", "silos: volume of one outlet sample", gt=0,
+                       source="thesis 5.4.1"),
+    "data": S(None, "CSV of measured points to overlay and compare with", optional=True),
+}
+
+SOLVER: Dict[str, Any] = {
+    "quadrature_degree": I(4, "-", "quadrature degree of the nonlinear forms", gt=0,
+                           source="solver-notes.md: automatic degree was 3.2x slower"),
+    "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
+    "atol": F(1.0e-8, "-", "absolute tolerance on the scaled residual", gt=0),
+    "rtol": F(1.0e-7, "-", "relative tolerance on the scaled residual", gt=0),
+    "petsc_options": Param("mapping", {}, "-", "PETSc options passed through (override the defaults)"),
+}
+
+ROOT: Dict[str, Any] = {
+    "name": S(None, "case name; null = the file's stem", optional=True),
+    "scene": SCENE,
+    "material": MATERIAL,
+    "physics": PHYSICS,
+    "operation": OPERATION,
+    "time": TIME,
+    "output": OUTPUT,
+    "solver": SOLVER,
+}
+
+DEFAULT_OUTLET_RATE = {"funnel": 2.2e-5, "mass": 1.5e-4}   # m^3/s, thesis 5.2
+
+
+def geometry_table(family: str, regime: Optional[str]) -> Dict[str, Param]:
+    """The geometry parameters of `family` with the regime's defaults applied."""
+    table = dict(GEOMETRY[family])
+    for key, value in REGIME_DEFAULTS.get(family, {}).get(regime or "funnel", {}).items():
+        p = table[key]
+        table[key] = Param(p.kind, value, p.unit, p.doc, p.source, p.gt, p.ge, p.lt, p.le, p.choices,
+                           p.optional, p.required)
+    return table
+
+
+def markdown_reference() -> str:
+    """The README's case reference, generated from this schema."""
+    lines = ["| key | type / allowed | default | unit | meaning | source |", "|---|---|---|---|---|---|"]
+
+    def emit(prefix: str, table: Dict[str, Any]):
+        for key, p in table.items():
+            path = f"{prefix}{key}"
+            if isinstance(p, dict):
+                emit(path + ".", p)
+            elif p == "GEOMETRY":
+                for fam in FAMILIES:
+                    regimes = list(REGIME_DEFAULTS.get(fam, {None: None}).keys())
+                    for regime in regimes:
+                        label = fam + (f", {regime}" if regime else "")
+                        for gkey, gp in geometry_table(fam, regime).items():
+                            lines.append(_row(f"{path}.{gkey} ({label})", gp))
+            else:
+                lines.append(_row(path, p))
+
+    emit("", ROOT)
+    return "\n".join(lines) + "\n"
+
+
+def _row(path: str, p: Param) -> str:
+    default = "required" if p.required else ("null" if p.default is None else repr(p.default))
+    return f"| `{path}` | {p.allowed()} | {default} | {p.unit} | {p.doc} | {p.source} |"
+
