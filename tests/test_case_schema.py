@@ -1,0 +1,129 @@
+"""The case schema: every shipped case validates; malformed cases fail with exit 2 naming the key."""
+import textwrap
+
+import pytest
+
+from granflow import cli, schema
+from granflow.case import CaseError, load_case
+
+from conftest import CASES, ROOT, run_cli
+
+ALL_CASES = sorted(CASES.glob("*.yaml"))
+
+
+def test_shipped_cases_present():
+    names = {p.stem for p in ALL_CASES}
+    assert {"drum", "sdc", "adc", "drum_ding2001", "silo_funnel", "silo_mass", "tall_silo_funnel",
+            "tall_silo_mass"} <= names
+
+
+@pytest.mark.parametrize("path", ALL_CASES, ids=lambda p: p.stem)
+def test_shipped_case_checks(path, capsys):
+    assert cli.main(["check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "scene:" in out and "family:" in out and f"name: {path.stem}" in out
+
+
+def test_defaults_filled_and_regime_defaults():
+    case = load_case(CASES / "silo_mass.yaml")
+    assert case.scene.geometry.hopper_half_angle == 15.0
+    assert case.operation.outlet_rate == 1.5e-4
+    assert case.scene.mesh.size == 0.004
+    assert case.time.dt_min == schema.TIME["dt_min"].default
+    assert "omega" in case.output.fields and "u_lab" not in case.output.fields
+    drum = load_case(CASES / "drum.yaml")
+    assert "omega" not in drum.output.fields and "u_lab" in drum.output.fields
+
+
+def test_override_sets_nested_value():
+    case = load_case(CASES / "drum.yaml", ["scene.mesh.size=0.01", "operation.rotation_speed=1.2",
+                                           "output.directory=/tmp/x"])
+    assert case.scene.mesh.size == 0.01 and case.operation.rotation_speed == 1.2
+    assert str(case.run_dir) == "/tmp/x"
+
+
+def test_cli_override_on_check(capsys):
+    assert cli.main(["check", str(CASES / "drum.yaml"), "--set", "scene.geometry.diameter=0.3"]) == 0
+    assert "diameter: 0.3" in capsys.readouterr().out
+
+
+DRUM = """
+scene:
+  family: drum
+"""
+
+# (name, YAML text or None for a missing file, overrides, key path expected in the message, words)
+MALFORMED = [
+    ("unknown_top_key", DRUM + "materail: {density: 1500}\n", [], "materail", "did you mean 'material'"),
+    ("unknown_nested_key", DRUM + "material: {densty: 1500}\n", [], "material.densty", "material.density"),
+    ("wrong_type", DRUM + "material: {density: heavy}\n", [], "material.density", "a number"),
+    ("negative_diameter", DRUM + "material: {diameter: -0.001}\n", [], "material.diameter", "> 0"),
+    ("zero_diameter", DRUM + "material: {diameter: 0}\n", [], "material.diameter", "> 0"),
+    ("fill_above_one", DRUM + "  geometry: {fill_fraction: 1.2}\n", [], "scene.geometry.fill_fraction", "< 1"),
+    ("fill_zero", DRUM + "  geometry: {fill_fraction: 0.0}\n", [], "scene.geometry.fill_fraction", "> 0"),
+    ("fine_not_finer", DRUM + "material: {fine_diameter: 0.002, coarse_diameter: 0.001}\n", [],
+     "material.fine_diameter", "smaller"),
+    ("hopper_angle_90", "scene: {family: silo, geometry: {hopper_half_angle: 95}}\n", [],
+     "scene.geometry.hopper_half_angle", "< 90"),
+    ("end_time_zero", DRUM + "time: {end_time: 0}\n", [], "time.end_time", "> 0"),
+    ("unknown_closure", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, coarse_diameter: 0.002}\n"
+     "physics: {segregation: true, segregation_params: {percolation: {law: hajra}}}\n", [],
+     "physics.segregation_params.percolation.law", "cage_theory"),
+    ("unknown_family", "scene: {family: hourglass}\n", [], "scene.family", "tall_silo"),
+    ("missing_scene", "material: {density: 1500}\n", [], "scene", "missing"),
+    ("missing_family", "scene: {geometry: {diameter: 0.2}}\n", [], "scene.family", "missing required"),
+    ("yaml_syntax", "scene:\n  family: drum\n material: [1, 2\n", [], "", "line"),
+    ("unreadable_file", None, [], "", "cannot read"),
+    ("bool_wrong_type", DRUM + "physics: {flow: maybe}\n", [], "physics.flow", "true or false"),
+    ("segregation_without_sizes", "scene: {family: silo}\nphysics: {segregation: true}\n", [],
+     "material.fine_diameter", "required"),
+    ("dt_order", DRUM + "time: {dt_initial: 1.0, dt_max: 0.1}\n", [], "time.dt_initial", "dt_max"),
+    ("unknown_field", DRUM + "output: {fields: [u, vorticity]}\n", [], "output.fields", "vorticity"),
+    ("tumbler_axisymmetric", DRUM + "  axisymmetric: true\n", [], "scene.axisymmetric", "planar"),
+    ("omega_field_without_segregation", DRUM + "output: {fields: [u, omega]}\n", [], "output.fields",
+     "segregation"),
+    ("outlet_wider_than_silo", "scene: {family: silo, geometry: {outlet_width: 0.2}}\n", [],
+     "scene.geometry.outlet_width", "smaller"),
+    ("fill_above_top", "scene: {family: silo, geometry: {fill_level: 5.0}}\n", [],
+     "scene.geometry.fill_level", "top"),
+    ("bad_override", DRUM, ["material.density=light"], "material.density", "a number"),
+    ("override_not_section", DRUM, ["scene.family.x=3"], "scene.family.x", "not a section"),
+    ("section_not_mapping", DRUM + "time: 5\n", [], "time", "mapping"),
+]
+
+
+@pytest.mark.parametrize("name,text,overrides,path,words", MALFORMED, ids=[m[0] for m in MALFORMED])
+def test_malformed_case(tmp_path, capsys, name, text, overrides, path, words):
+    case_file = tmp_path / f"{name}.yaml"
+    if text is not None:
+        case_file.write_text(textwrap.dedent(text))
+    with pytest.raises(CaseError) as err:
+        load_case(case_file, overrides)
+    message = str(err.value)
+    assert message.startswith(str(case_file))
+    assert err.value.path == path and (path == "" or f": {path}: " in message)
+    assert words in message, message
+    args = ["mesh", str(case_file), "--out", str(tmp_path / "out")]
+    for o in overrides:
+        args += ["--set", o]
+    assert cli.main(args) == 2
+    err_text = capsys.readouterr().err
+    assert str(case_file) in err_text and path in err_text
+    assert not (tmp_path / "out").exists()     # nothing written
+
+
+def test_malformed_count():
+    assert len(MALFORMED) >= 15
+
+
+def test_exit_status_from_console(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(DRUM + "material: {diameter: -1}\n")
+    proc = run_cli(["check", bad], cwd=tmp_path, check=False)
+    assert proc.returncode == 2
+    assert "material.diameter" in proc.stderr and "> 0" in proc.stderr
+
+
+def test_readme_case_reference_is_generated():
+    readme = (ROOT / "README.md").read_text()
+    assert schema.markdown_reference() in readme, "run: granflow schema, and paste into README.md"
