@@ -13,10 +13,30 @@ import math
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional
 
+import re
+
 import yaml
 
 from . import schema
 from .schema import Param
+
+
+class CaseLoader(yaml.SafeLoader):
+    """YAML loader that reads 1e-3 as a number (YAML 1.2); PyYAML's 1.1 rules need 1.0e-3."""
+
+
+CaseLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                  |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def parse_yaml(text: str):
+    return yaml.load(text, Loader=CaseLoader)
 
 
 class CaseError(ValueError):
@@ -79,7 +99,7 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     except OSError as exc:
         raise CaseError(source, "", f"cannot read the case file ({exc.strerror})") from None
     try:
-        raw = yaml.safe_load(text)
+        raw = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -102,7 +122,7 @@ def apply_overrides(raw: Dict[str, Any], overrides: Iterable[str], source: str) 
         key, value = item.split("=", 1)
         keys = key.strip().split(".")
         try:
-            parsed = yaml.safe_load(value) if value.strip() else None
+            parsed = parse_yaml(value) if value.strip() else None
         except yaml.YAMLError:
             parsed = value
         node = raw

@@ -24,6 +24,10 @@ def _parser() -> argparse.ArgumentParser:
     with_case("check", "validate a case and print it resolved, defaults filled in")
     sp = with_case("mesh", "build the scene mesh, write .msh and XDMF (with tags), report its measures")
     sp.add_argument("--out", default=None, help="output folder (default meshes/<case name>/)")
+    sp = with_case("run", "run the case: fields.xdmf, summary.json, steps.csv, checkpoints in the run folder")
+    sp.add_argument("--out", default=None, help="run folder (default runs/<case name>/)")
+    sp.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue from RUN_DIR's checkpoint")
+    sp.add_argument("--quiet", action="store_true", help="no progress line")
     sp = sub.add_parser("schema", help="print the case reference (Markdown) generated from the schema")
     sp.add_argument("--readme", default=None, metavar="README.md",
                     help="rewrite the case reference between the markers of this README instead")
@@ -44,6 +48,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 0
     if args.command == "mesh":
         return _mesh(case, args.out)
+    if args.command == "run":
+        return _run(case, args)
     return 1
 
 
@@ -62,6 +68,13 @@ def _schema(readme: Optional[str]) -> int:
     start, end = text.index(MARKERS[0]) + len(MARKERS[0]), text.index(MARKERS[1])
     Path(readme).write_text(text[:start] + "\n" + table + text[end:])
     return 0
+
+
+def _run(case, args) -> int:
+    from .simulation import Run
+
+    run_dir = Path(args.resume or args.out or case.run_dir)
+    return Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
 
 
 def _mesh(case, out: Optional[str]) -> int:

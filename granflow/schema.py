@@ -198,6 +198,9 @@ MATERIAL: Dict[str, Param] = {
                     source="thesis table 3.1 (300 for the Ding validation drum)"),
     "air_density": F(1.2, "kg/m^3", "air density rho_a", gt=0),
     "air_viscosity": F(1.8e-5, "Pa s", "air viscosity eta_a (raise for conditioning; report it)", gt=0),
+    "air_bulk_viscosity": F(1.8e-5, "Pa s", "closed tumblers: air gets p = -zeta_a div u so its pressure "
+                            "stays at the gauge zero (fixes the pressure level without a fixed air point)",
+                            gt=0, source="assumption: equal to the air viscosity"),
 }
 
 RHEOLOGY: Dict[str, Param] = {
@@ -207,6 +210,8 @@ RHEOLOGY: Dict[str, Param] = {
                           source="model.md default"),
     "theta_min": F(0.05, "m^2/s^2", "lower bound kept on theta", gt=0,
                    source="assumption: exp(theta*/theta_min) far beyond eta_max"),
+    "pressure_floor": F(1.0, "Pa", "p_s of the smooth positive part p+ = (p + sqrt(p^2 + p_s^2))/2", gt=0,
+                        source="assumption: << rho_g g h of any bed"),
     "theta_initial": F(0.3, "m^2/s^2", "initial (static) granular temperature theta_0", gt=0,
                        source="assumption (model.md): static zones sit below 0.5"),
 }
@@ -237,7 +242,9 @@ SEGREGATION: Dict[str, Param] = {
 
 INTERFACE: Dict[str, Param] = {
     "thickness": F(None, "m", "eps_phi; null = half the bulk element size", gt=0, optional=True),
-    "reinit_speed": F(None, "m/s", "gamma_r; null = scene velocity scale", gt=0, optional=True),
+    "reinit_speed": F(None, "m/s", "gamma_r; null = the scene velocity scale (tumblers 2|omega|R, silos "
+                      "the mean discharge velocity in the cylinder)", gt=0, optional=True),
+    "normal_regularisation": F(1e-3, "-", "delta in n = grad phi / sqrt(|grad phi|^2 + (delta/eps)^2)", gt=0),
 }
 
 PHYSICS: Dict[str, Any] = {
@@ -296,6 +303,8 @@ OUTPUT: Dict[str, Any] = {
 SOLVER: Dict[str, Any] = {
     "quadrature_degree": I(4, "-", "quadrature degree of the nonlinear forms", gt=0,
                            source="solver-notes.md: automatic degree was 3.2x slower"),
+    "nitsche_penalty": F(20.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0),
+    "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-8, "-", "absolute tolerance on the scaled residual", gt=0),
     "rtol": F(1.0e-7, "-", "relative tolerance on the scaled residual", gt=0),

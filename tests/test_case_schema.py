@@ -127,3 +127,11 @@ def test_exit_status_from_console(tmp_path):
 def test_readme_case_reference_is_generated():
     readme = (ROOT / "README.md").read_text()
     assert schema.markdown_reference() in readme, "run: granflow schema, and paste into README.md"
+
+
+def test_exponent_without_dot_is_a_number(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text(DRUM + "material: {air_viscosity: 1e-3, diameter: 9E-4}\n")
+    case = load_case(f, ["physics.rheology.eta_max=2e5"])
+    assert case.material.air_viscosity == 1e-3 and case.material.diameter == 9e-4
+    assert case.physics.rheology.eta_max == 2e5

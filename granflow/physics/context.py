@@ -1,0 +1,92 @@
+"""What a physics block sees: the mesh, measures, operators, case parameters as constants, the time
+discretisation and the fields (unknowns of the mixed space, or imposed expressions)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, Optional
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from petsc4py import PETSc
+
+
+@dataclass
+class Scales:
+    """Reference scales: `length`, `velocity` = sqrt(g L), `density`, `gravity` make each block's
+    residual dimensionless (solver-notes.md); `flow_velocity` is the scene's own speed (tumbler rim
+    2|omega|R, silo mean discharge velocity), the default reinitialisation speed of L1."""
+    length: float
+    velocity: float
+    density: float
+    gravity: float
+    flow_velocity: float
+
+
+class TimeDerivative:
+    """Variable-step BDF1/BDF2: df/dt ~ (a0 f + a1 f_n + a2 f_nm1) / dt, coefficients as Constants."""
+
+    def __init__(self, mesh):
+        self.a0 = fem.Constant(mesh, PETSc.ScalarType(1.0))
+        self.a1 = fem.Constant(mesh, PETSc.ScalarType(-1.0))
+        self.a2 = fem.Constant(mesh, PETSc.ScalarType(0.0))
+        self.dt = fem.Constant(mesh, PETSc.ScalarType(1e-3))
+
+    def set(self, dt: float, dt_prev: Optional[float], order: int) -> None:
+        self.dt.value = dt
+        if order == 1 or dt_prev is None:
+            self.a0.value, self.a1.value, self.a2.value = 1.0, -1.0, 0.0
+        else:
+            r = dt / dt_prev
+            self.a0.value = (1 + 2 * r) / (1 + r)
+            self.a1.value = -(1 + r)
+            self.a2.value = r * r / (1 + r)
+
+    def __call__(self, f, f_n, f_nm1):
+        return (self.a0 * f + self.a1 * f_n + self.a2 * f_nm1) / self.dt
+
+
+@dataclass
+class Context:
+    case: object
+    mesh: object
+    facet_tags: object
+    ops: object
+    scales: Scales
+    ddt: TimeDerivative
+    time: fem.Constant
+    gravity: fem.Constant
+    quadrature_degree: int
+    # name -> UFL expression at the new time level, at t_n and at t_{n-1}
+    now: Dict[str, object] = field(default_factory=dict)
+    prev: Dict[str, object] = field(default_factory=dict)
+    older: Dict[str, object] = field(default_factory=dict)
+    tests: Dict[str, object] = field(default_factory=dict)
+    unknown: set = field(default_factory=set)
+    h: object = None            # mesh size (cell diameter)
+    h_min: float = 0.0          # smallest cell size (for eps_phi defaults and CFL)
+
+    @property
+    def dx(self):
+        return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.quadrature_degree})
+
+    @property
+    def dx_lumped(self):
+        """Vertex quadrature: lumps mass-like terms (keeps theta positive, solver-notes.md)."""
+        return ufl.dx(domain=self.mesh, metadata={"quadrature_rule": "vertex", "quadrature_degree": 1})
+
+    def ds(self, name: Optional[str] = None):
+        from ..geometry.shapes import BOUNDARY_IDS
+        measure = ufl.Measure("ds", domain=self.mesh, subdomain_data=self.facet_tags,
+                              metadata={"quadrature_degree": self.quadrature_degree})
+        return measure if name is None else measure(BOUNDARY_IDS[name])
+
+    def const(self, value) -> fem.Constant:
+        return fem.Constant(self.mesh, PETSc.ScalarType(value) if np.isscalar(value)
+                            else np.asarray(value, dtype=PETSc.ScalarType))
+
+    def has_boundary(self, name: str) -> bool:
+        from ..geometry.shapes import BOUNDARY_IDS
+        from mpi4py import MPI
+        local = int(np.any(self.facet_tags.values == BOUNDARY_IDS[name]))
+        return self.mesh.comm.allreduce(local, op=MPI.MAX) > 0

@@ -1,0 +1,94 @@
+"""Mass and momentum (M1, M2) with Navier slip on walls (Nitsche), rotating-frame forces for tumblers,
+and the silo boundaries (plug-flow outlet, traction-free open top, symmetry axis)."""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from petsc4py import PETSc
+
+from .. import frames
+from ..geometry.shapes import BOUNDARY_IDS
+
+
+def residual(ctx, mix):
+    """The momentum and continuity residuals, each made dimensionless by its scale."""
+    case, ops = ctx.case, ctx.ops
+    u, p = ctx.now["u"], ctx.now["p"]
+    v, q = ctx.tests["u"], ctx.tests["p"]
+    w, dx = ops.weight, ctx.dx
+    rho, eta = mix.rho, mix.eta
+
+    sigma = mix.stress(u, p)
+    acceleration = ctx.ddt(u, ctx.prev["u"], ctx.older["u"]) + ufl.grad(u) * u
+    # Buoyant weight: p is the pressure above the air's hydrostatic pressure, so air at rest carries
+    # no load (and the air pressure relief below cannot make it fall).
+    body = (rho - mix.rho_a) * ctx.gravity
+    if case.is_tumbler:
+        omega_z = ctx.const(frames.tumbler_rotation(case.operation.rotation_speed))
+        if case.physics.coriolis:
+            body += frames.coriolis_force(rho, omega_z, u)
+        if case.physics.centrifugal:
+            body += frames.centrifugal_force(rho, omega_z, ops.x)
+    F_momentum = (rho * ufl.dot(acceleration, v) + ufl.inner(sigma, ops.strain(v))
+                  - ufl.dot(body, v)) * w * dx                                        # (M2)
+    F_momentum += wall_slip(ctx, mix, u, p, v, q)
+
+    F_mass = -q * ops.div(u) * w * dx                                                 # (M1)
+    if case.is_tumbler and "phi" in ctx.now:
+        # Closed tumbler: the air relieves pressure, p = -zeta div u with zeta = zeta_a eta/eta_a/(1-phi)
+        # (zeta_a in pure air, effectively incompressible wherever there is granular material), so p
+        # stays at the gauge zero in the air and its level is fixed without a point that is always air.
+        zeta = ctx.const(case.material.air_bulk_viscosity / case.material.air_viscosity) * eta
+        F_mass -= (1 - mix.phi) / zeta * p * q * w * dx
+
+    s = ctx.scales
+    return (1.0 / (s.density * s.gravity)) * F_momentum + (s.length / s.velocity) * F_mass
+
+
+def wall_slip(ctx, mix, u, p, v, q):
+    """Navier slip u_t = lambda du_t/dn with u.n = 0 by symmetric Nitsche on `wall` facets.
+
+    The tangential traction is -(eta/lambda) u_t, so slip vanishes where granular (eta large) and the
+    wall is free slip where only air touches it (eta -> eta_a).
+    """
+    case, ops = ctx.case, ctx.ops
+    n2 = ufl.FacetNormal(ctx.mesh)
+    n = ufl.as_vector([n2[0], n2[1], 0.0]) if ops.axisymmetric else n2
+    ds = ctx.ds("wall")
+    w = ops.weight
+
+    un, vn = ufl.dot(u, n2), ufl.dot(v, n2)
+    ut, vt = u - un * n2, v - vn * n2
+    sigma_nn = ufl.dot(n, ufl.dot(mix.stress(u, p), n))
+    tau_nn = ufl.dot(n, ufl.dot(mix.stress(v, q), n))
+    slip_length = ctx.const(case.material.slip_ratio) * mix.diameter
+    beta = ctx.const(case.solver.nitsche_penalty)
+    return (-sigma_nn * vn - tau_nn * un + beta * mix.eta / ctx.h * un * vn
+            + mix.eta / slip_length * ufl.dot(ut, vt)) * w * ds
+
+
+def dirichlet_conditions(ctx, W, flow_index: int):
+    """Strong conditions: plug-flow outlet velocity (silos) and u_r = 0 on the symmetry axis."""
+    case = ctx.case
+    bcs = []
+    fdim = ctx.mesh.topology.dim - 1
+    Wu = W.sub(flow_index)
+    if ctx.has_boundary("axis"):
+        facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["axis"]]
+        dofs = fem.locate_dofs_topological(Wu.sub(0), fdim, facets)
+        bcs.append(fem.dirichletbc(PETSc.ScalarType(0.0), dofs, Wu.sub(0)))
+    if case.is_silo and ctx.has_boundary("outlet"):
+        facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["outlet"]]
+        Vu, _ = Wu.collapse()
+        u_out = fem.Function(Vu)
+        ctx.outlet_velocity = u_out
+        dofs = fem.locate_dofs_topological((Wu, Vu), fdim, facets)
+        bcs.append(fem.dirichletbc(u_out, dofs, Wu))
+    return bcs
+
+
+def set_outlet_speed(u_out, speed: float) -> None:
+    """Plug flow u = U n_out with n_out = (0, -1) on the horizontal outlet."""
+    u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -speed * np.ones(x.shape[1])]))
+

@@ -1,0 +1,50 @@
+"""Local material state shared by the blocks: phase fraction, mixture density and viscosity (P1, P2),
+granular viscosity (R1), strain rate, shear rate, positive pressure and particle diameter."""
+from __future__ import annotations
+
+import ufl
+
+from ..closures import rheology
+
+
+class Mixture:
+    def __init__(self, ctx):
+        case, ops = ctx.case, ctx.ops
+        mat, rh = case.material, case.physics.rheology
+        self.ctx = ctx
+        c = ctx.const
+        self.rho_g, self.rho_a = c(mat.density), c(mat.air_density)
+        self.eta_a = c(mat.air_viscosity)
+        self.mu = c(mat.friction)
+        self.theta_star, self.eta0 = c(mat.theta_star), c(mat.eta0)
+        self.eta_max, self.theta_min = c(rh.eta_max), c(rh.theta_min)
+        self.shear_floor, self.p_floor = c(rh.shear_rate_floor), c(rh.pressure_floor)
+        self.k0 = c(mat.k0)
+
+        now = ctx.now
+        self.phi = rheology.clamp01(now["phi"]) if "phi" in now else 1.0
+        if "omega" in now and mat.mixture_diameter:
+            omega = rheology.clamp01(now["omega"])
+            self.diameter = omega * c(mat.fine_diameter) + (1 - omega) * c(mat.coarse_diameter)
+        else:
+            self.diameter = c(mat.diameter)
+        self.rho = rheology.mixture_density(self.phi, self.rho_g, self.rho_a)           # (P1)
+        u = now["u"]
+        self.D = ops.strain(u)
+        self.shear = rheology.shear_rate(self.D, self.shear_floor)
+        if "theta" in now:
+            self.theta = now["theta"]
+        else:
+            self.theta = c(rh.theta_initial)
+        self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
+                                                 self.theta_star, self.eta_max, self.theta_min)  # (R1)
+        self.eta = rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)          # (P2)
+        self.p_plus = rheology.positive_part(now["p"], self.p_floor)
+        self.conductivity = self.k0 * self.rho_g * self.diameter ** 2                    # k' = k0 rho_g d^2
+
+    def stress(self, u, p):
+        """sigma = -p I + 2 eta D(u) (tension positive)."""
+        return -p * self.ctx.ops.identity() + 2 * self.eta * self.ctx.ops.strain(u)
+
+    def inertial_number(self):
+        return rheology.inertial_number(self.shear, self.diameter, self.p_plus, self.rho_g)

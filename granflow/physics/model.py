@@ -1,0 +1,164 @@
+"""Join the active physics blocks into one mixed space, one residual, one Jacobian.
+
+Fields: u (P2 vector) and p (P1) for `flow`, theta (P1) for `temperature`, phi (P1) for `interface`,
+omega (P1) for `segregation`. A field that is not solved for is either imposed (a given UFL expression
+or Function, used by verification tests) or absent (phi = 1, theta = theta_initial)."""
+from __future__ import annotations
+
+import math
+from typing import Dict, List, Optional
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from .. import frames
+from . import flow, interface, temperature
+from .context import Context, Scales, TimeDerivative
+from .mixture import Mixture
+from .operators import Operators
+
+BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "interface": ["phi"],
+                "segregation": ["omega"]}
+
+
+def active_blocks(case) -> List[str]:
+    return [b for b in BLOCK_FIELDS if case.physics[b]]
+
+
+def _element(name: str, cell):
+    if name == "u":
+        return ufl.VectorElement("Lagrange", cell, 2)
+    return ufl.FiniteElement("Lagrange", cell, 1)
+
+
+def scene_scales(case, outline) -> Scales:
+    xmin, ymin, xmax, ymax = outline.bounds()
+    g = case.physics.gravity
+    if case.is_tumbler:
+        length = max(abs(xmin), abs(xmax), abs(ymin), abs(ymax))
+        flow_velocity = 2 * abs(case.operation.rotation_speed) * length
+    else:
+        length = xmax - xmin if not outline.axisymmetric else 2 * xmax
+        from ..physics.outlet import mean_cylinder_velocity
+        flow_velocity = mean_cylinder_velocity(case, outline)
+    return Scales(length=length, velocity=math.sqrt(g * length), density=case.material.density,
+                  gravity=g, flow_velocity=max(flow_velocity, 1e-12))
+
+
+class Model:
+    """The discrete problem: space W, states w (new), w_n, w_nm1, residual F and Jacobian J, bcs."""
+
+    def __init__(self, case, scene, imposed: Optional[Dict[str, object]] = None):
+        self.case, self.scene = case, scene
+        mesh = scene.mesh
+        self.mesh = mesh
+        imposed = dict(imposed or {})
+        self.blocks = [b for b in active_blocks(case) if not all(f in imposed for f in BLOCK_FIELDS[b])]
+        self.fields = [f for b in self.blocks for f in BLOCK_FIELDS[b]]
+        cell = mesh.ufl_cell()
+        elements = [_element(f, cell) for f in self.fields]
+        self.W = fem.FunctionSpace(mesh, elements[0] if len(elements) == 1 else ufl.MixedElement(elements))
+        self.w, self.w_n, self.w_nm1 = (fem.Function(self.W, name=n) for n in ("w", "w_n", "w_nm1"))
+        self.index = {f: i for i, f in enumerate(self.fields)}
+
+        ops = Operators(mesh, scene.outline.axisymmetric)
+        tdim = mesh.topology.dim
+        num_cells = mesh.topology.index_map(tdim).size_local
+        from dolfinx.cpp.mesh import h as cell_sizes
+        local_h = cell_sizes(mesh._mesh, tdim, np.arange(num_cells, dtype=np.int32)) if num_cells else [np.inf]
+        h_min = mesh.comm.allreduce(float(np.min(local_h)), op=MPI.MIN)
+        self.time = fem.Constant(mesh, PETSc.ScalarType(0.0))
+        self.gravity = fem.Constant(mesh, np.array([0.0, -case.physics.gravity], dtype=PETSc.ScalarType))
+        ctx = Context(case=case, mesh=mesh, facet_tags=scene.facet_tags, ops=ops,
+                      scales=scene_scales(case, scene.outline), ddt=TimeDerivative(mesh), time=self.time,
+                      gravity=self.gravity, quadrature_degree=case.solver.quadrature_degree,
+                      h=ufl.CellDiameter(mesh), h_min=h_min)
+        self.ctx = ctx
+        if len(self.fields) == 1:
+            now, prev, older, tests = [self.w], [self.w_n], [self.w_nm1], [ufl.TestFunction(self.W)]
+        else:
+            now, prev, older = ufl.split(self.w), ufl.split(self.w_n), ufl.split(self.w_nm1)
+            tests = ufl.TestFunctions(self.W)
+        for f, a, b, c, t in zip(self.fields, now, prev, older, tests):
+            ctx.now[f], ctx.prev[f], ctx.older[f], ctx.tests[f] = a, b, c, t
+            ctx.unknown.add(f)
+        for f, value in imposed.items():
+            ctx.now[f] = ctx.prev[f] = ctx.older[f] = value
+        self.mixture = Mixture(ctx)
+
+        F = 0
+        self.bcs = []
+        if "flow" in self.blocks:
+            F += flow.residual(ctx, self.mixture)
+            self.bcs += flow.dirichlet_conditions(ctx, self.W, self.index["u"])
+        if "temperature" in self.blocks:
+            F += temperature.residual(ctx, self.mixture)
+        if "interface" in self.blocks:
+            F += interface.residual(ctx, self.mixture)
+        if "segregation" in self.blocks:
+            from . import segregation
+            F += segregation.residual(ctx, self.mixture)
+        self.F = F
+        self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
+        self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
+                           for f, i in self.index.items()}
+
+    # -- access to the fields of a state ------------------------------------------------------------
+    def space(self, field: str):
+        return self._collapsed[field][0]
+
+    def dofs(self, field: str) -> np.ndarray:
+        """Indices of `field`'s dofs in the local (owned + ghost) array of a state."""
+        V, dof_map = self._collapsed[field]
+        if dof_map is None:
+            return np.arange(V.dofmap.index_map.size_local + V.dofmap.index_map.num_ghosts
+                             * V.dofmap.index_map_bs)
+        return np.asarray(dof_map)
+
+    def extract(self, field: str, state: Optional[fem.Function] = None) -> fem.Function:
+        state = self.w_n if state is None else state
+        V = self.space(field)
+        f = fem.Function(V, name=field)
+        f.x.array[:] = state.x.array[self.dofs(field)]
+        return f
+
+    def assign(self, field: str, values, state: fem.Function) -> None:
+        """Set `field` in `state` from a callable (interpolated) or a Function on the collapsed space."""
+        V = self.space(field)
+        f = values if isinstance(values, fem.Function) else fem.Function(V)
+        if not isinstance(values, fem.Function):
+            f.interpolate(values)
+        state.x.array[self.dofs(field)] = f.x.array
+
+    # -- initial state ------------------------------------------------------------------------------
+    def initial_state(self) -> None:
+        """u = 0, hydrostatic p below the fill, theta = theta_0, phi from the fill level, omega = omega_0."""
+        case, outline = self.case, self.scene.outline
+        level, g, rho = outline.fill_level, case.physics.gravity, case.material.density
+        values = {
+            "u": lambda x: np.zeros((2, x.shape[1])),
+            "p": lambda x: rho * g * np.maximum(level - x[1], 0.0),
+            "theta": lambda x: np.full(x.shape[1], case.physics.rheology.theta_initial),
+            "phi": interface.initial_profile(level, interface.thickness(self.ctx)),
+            "omega": lambda x: np.full(x.shape[1], case.physics.segregation_params.omega0),
+        }
+        for f in self.fields:
+            self.assign(f, values[f], self.w_n)
+        self.w_n.x.scatter_forward()
+        self.w_nm1.x.array[:] = self.w_n.x.array
+        self.w.x.array[:] = self.w_n.x.array
+
+    def set_time(self, t: float) -> None:
+        """Time-dependent data at the new time level t: rotating gravity (eq. 3.8-3.9)."""
+        self.time.value = t
+        if self.case.is_tumbler:
+            self.gravity.value[:] = frames.gravity_vector(t, self.case.operation.rotation_speed,
+                                                          self.case.physics.gravity)
+
+    def integral(self, expr) -> float:
+        """int expr dV over the domain (2 pi r weight when axisymmetric), reduced over ranks."""
+        form = fem.form(expr * self.ctx.ops.volume_weight * self.ctx.dx)
+        return self.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)

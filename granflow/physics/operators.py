@@ -1,0 +1,42 @@
+"""Differential operators for planar (x, y) and axisymmetric (r, z) problems.
+
+In axisymmetric form vectors are (u_r, u_z), the strain rate carries the hoop term u_r/r, the
+divergence du_r/dr + u_r/r + du_z/dz, and every integral the weight r (the constant 2 pi cancels in
+residuals; measures of volume include it).
+"""
+from __future__ import annotations
+
+import math
+
+import ufl
+
+
+class Operators:
+    def __init__(self, mesh, axisymmetric: bool):
+        self.mesh = mesh
+        self.axisymmetric = axisymmetric
+        self.x = ufl.SpatialCoordinate(mesh)
+
+    @property
+    def weight(self):
+        """Integration weight: r for axisymmetric problems (times 2 pi in `volume_weight`), else 1."""
+        return self.x[0] if self.axisymmetric else 1.0
+
+    @property
+    def volume_weight(self):
+        return 2 * math.pi * self.x[0] if self.axisymmetric else 1.0
+
+    def strain(self, u):
+        """D(u) = (grad u + grad u^T)/2; 3x3 with the hoop term u_r/r when axisymmetric."""
+        d = ufl.sym(ufl.grad(u))
+        if not self.axisymmetric:
+            return d
+        return ufl.as_tensor([[d[0, 0], d[0, 1], 0.0],
+                              [d[1, 0], d[1, 1], 0.0],
+                              [0.0, 0.0, u[0] / self.x[0]]])
+
+    def div(self, u):
+        return ufl.div(u) + (u[0] / self.x[0] if self.axisymmetric else 0.0)
+
+    def identity(self):
+        return ufl.Identity(3 if self.axisymmetric else 2)

@@ -1,0 +1,42 @@
+"""The silo outlet: the discharge rate Q (imposed, or Beverloo's law) and the plug-flow speed it sets.
+
+Beverloo (Nedderman 2005): circular orifice Q = C sqrt(g) (D_o - k d)^(5/2); planar slot of width b
+and depth L: Q = C sqrt(g) L (b - k d)^(3/2). In planar runs a volumetric rate is per `planar_depth`
+(default: the silo diameter), so the 2D speed is Q / (b L)."""
+from __future__ import annotations
+
+import math
+
+
+def planar_depth(case) -> float:
+    depth = case.operation.planar_depth
+    return depth if depth is not None else case.scene.geometry.diameter
+
+
+def discharge_rate(case, axisymmetric: bool) -> float:
+    """Volumetric discharge rate Q [m^3/s]."""
+    op, g = case.operation, case.physics.gravity
+    if op.outlet_mode == "rate":
+        return op.outlet_rate
+    b = case.scene.geometry.outlet_width - op.beverloo_k * case.material.diameter
+    if b <= 0:
+        raise ValueError("Beverloo: outlet narrower than k d; impose operation.outlet_rate instead")
+    if axisymmetric:
+        return op.beverloo_C * math.sqrt(g) * b ** 2.5
+    return op.beverloo_C * math.sqrt(g) * planar_depth(case) * b ** 1.5
+
+
+def outlet_area(case, axisymmetric: bool) -> float:
+    width = case.scene.geometry.outlet_width
+    return math.pi * (width / 2) ** 2 if axisymmetric else width * planar_depth(case)
+
+
+def outlet_speed(case, axisymmetric: bool) -> float:
+    return discharge_rate(case, axisymmetric) / outlet_area(case, axisymmetric)
+
+
+def mean_cylinder_velocity(case, outline) -> float:
+    """Q over the cylinder's cross-section: the speed of a mass-flow free surface."""
+    d = case.scene.geometry.diameter
+    area = math.pi * (d / 2) ** 2 if outline.axisymmetric else d * planar_depth(case)
+    return discharge_rate(case, outline.axisymmetric) / area

@@ -1,0 +1,27 @@
+"""Granular temperature (T1):
+    (3/2) rho (dtheta/dt + u.grad theta) = 2 eta D:D + div(k' grad theta) - mu p+ |gamma_dot|.
+
+The dissipation is written mu p+ |gamma_dot| theta/theta_n (linearly implicit in theta) and, with the
+theta mass, lumped at the vertices: a sink proportional to theta cannot drive theta negative
+(solver-notes.md). Walls and the open top are insulated (natural condition)."""
+from __future__ import annotations
+
+import ufl
+
+
+def residual(ctx, mix):
+    ops = ctx.ops
+    theta, s = ctx.now["theta"], ctx.tests["theta"]
+    theta_n = ctx.prev["theta"]
+    u = ctx.now["u"]
+    w = ops.weight
+    rho = mix.rho
+    theta_ref = ufl.max_value(theta_n, mix.theta_min)
+    storage = 1.5 * rho * ctx.ddt(theta, theta_n, ctx.older["theta"]) * s * w * ctx.dx_lumped
+    transport = 1.5 * rho * ufl.dot(u, ufl.grad(theta)) * s * w * ctx.dx
+    conduction = mix.conductivity * ufl.dot(ufl.grad(theta), ufl.grad(s)) * w * ctx.dx
+    production = 2 * mix.eta * ufl.inner(mix.D, mix.D) * s * w * ctx.dx
+    dissipation = mix.mu * mix.p_plus * mix.shear * theta / theta_ref * s * w * ctx.dx_lumped
+    F = storage + transport + conduction - production + dissipation                   # (T1)
+    sc = ctx.scales
+    return (1.0 / (ctx.case.material.friction * sc.density * sc.gravity * sc.velocity)) * F

@@ -1,0 +1,212 @@
+"""A run: case -> mesh -> model -> time loop with adaptive steps -> fields, checkpoints, summary.
+
+The loop solves each step with one SNES over the active blocks. A failed step (SNES divergence or a
+non-finite state) is retried from the last good state with a smaller step; at dt_min the run stops
+with a message naming the failure, keeps its last good checkpoint, and returns a non-zero status.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time as wallclock
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import ufl
+from mpi4py import MPI
+
+from . import frames
+from .geometry import build_mesh
+from .output import checkpoint
+from .output.fields import FieldWriter
+from .output.summary import StepLog, write_summary
+from .physics.model import Model
+from .solver import NonlinearSolver
+from .timestepping import StepController, StepFailure, bdf_order
+
+
+def output_expressions(model):
+    ctx, mix, case = model.ctx, model.mixture, model.case
+    ex = {"u": ctx.now["u"], "p": ctx.now["p"], "eta": mix.eta, "shear_rate": mix.shear,
+          "inertial_number": mix.inertial_number(), "mean_diameter": mix.diameter}
+    for f in ("theta", "phi", "omega"):
+        if f in ctx.now:
+            ex[f] = ctx.now[f]
+    if case.is_tumbler:
+        omega_z = ctx.const(frames.tumbler_rotation(case.operation.rotation_speed))
+        ex["u_lab"] = frames.lab_velocity(ctx.now["u"], omega_z, ctx.ops.x)
+    return ex
+
+
+class Run:
+    def __init__(self, case, run_dir: Optional[Path] = None, comm=MPI.COMM_WORLD, quiet: bool = False,
+                 mesh_cache: Optional[Path] = None):
+        self.case, self.comm, self.quiet = case, comm, quiet
+        self.run_dir = Path(run_dir) if run_dir is not None else case.run_dir
+        self.wall0 = wallclock.time()
+        self.scene = build_mesh(case, comm, mesh_cache)
+        self.model = Model(case, self.scene)
+        self.solver = NonlinearSolver(self.model, case)
+        self.controller = StepController.from_case(case.time)
+        m = self.model
+        self.phi_volume = ufl.as_ufl(m.ctx.now["phi"]) if "phi" in m.ctx.now else None
+        self.cells = comm.allreduce(m.mesh.topology.index_map(2).size_local, op=MPI.SUM)
+        self.dofs = m.W.dofmap.index_map.size_global * m.W.dofmap.index_map_bs
+
+    # -- helpers ------------------------------------------------------------------------------------
+    def log(self, text: str, end: str = "\n") -> None:
+        if self.comm.rank == 0 and not self.quiet:
+            sys.stdout.write(text + end)
+            sys.stdout.flush()
+
+    def granular_volume(self) -> float:
+        if self.phi_volume is None:
+            return self.model.integral(1.0)
+        return self.model.integral(self.phi_volume)
+
+    def field_range(self, field: str):
+        if field not in self.model.index:
+            return (math.nan, math.nan)
+        a = self.model.w.x.array[self.model.dofs(field)]
+        lo = self.comm.allreduce(float(a.min()) if a.size else math.inf, op=MPI.MIN)
+        hi = self.comm.allreduce(float(a.max()) if a.size else -math.inf, op=MPI.MAX)
+        return lo, hi
+
+    def max_speed(self) -> float:
+        u = self.model.w.x.array[self.model.dofs("u")].reshape(-1, 2)
+        local = float(np.max(np.linalg.norm(u, axis=1))) if u.size else 0.0
+        return self.comm.allreduce(local, op=MPI.MAX)
+
+    # -- the loop -----------------------------------------------------------------------------------
+    def execute(self, resume: bool = False) -> int:
+        case, m, ctl = self.case, self.model, self.controller
+        rank = self.comm.rank
+        if rank == 0:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            (self.run_dir / "case.yaml").write_text(case.to_yaml())
+        self.comm.Barrier()
+        m.initial_state()
+        volume0 = self.granular_volume()
+        t, step, history, dt_prev, next_output = 0.0, 0, 0, None, 0.0
+        newton_total, rejected_total = 0, 0
+        state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
+        if state is not None:
+            t, step, history, dt_prev = state["t"], state["step"], state["history"], state["dt_prev"]
+            ctl.dt, next_output = state["dt"], state["next_output"]
+            newton_total, rejected_total, volume0 = state["newton_total"], state["rejected"], state["volume0"]
+            m.w_n.x.scatter_forward()
+            m.w_nm1.x.scatter_forward()
+            m.w.x.array[:] = m.w_n.x.array
+            self.log(f"resumed from {self.run_dir / 'checkpoint'} at t = {t:g} s, step {step}")
+        elif resume:
+            self.log(f"no checkpoint in {self.run_dir}: starting from t = 0")
+        writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{step}.xdmf"),
+                             m.mesh, output_expressions(m), case.output.fields)
+        steplog = StepLog(self.run_dir / "steps.csv", rank, append=state is not None)
+        m.w.x.array[:] = m.w_n.x.array
+        if state is None:
+            writer.write(t)
+            next_output = case.output.interval
+        t_end = case.time.end_time
+        h = m.ctx.h_min
+        last_checkpoint = wallclock.time()
+        status, message, failure = "completed", "reached the end time", None
+        dts, its_list = [], []
+        volume = volume0
+
+        def save_checkpoint():
+            checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {
+                "t": t, "step": step, "history": history, "dt_prev": dt_prev, "dt": ctl.dt,
+                "next_output": next_output, "newton_total": newton_total, "rejected": rejected_total,
+                "volume0": volume0})
+
+        try:
+            while t < t_end * (1 - 1e-12):
+                speed = self.max_speed()
+                dt = ctl.propose(t, t_end, speed, h)
+                rejected_here = 0
+                while True:
+                    m.set_time(t + dt)
+                    m.ctx.ddt.set(dt, dt_prev, bdf_order(history))
+                    if case.solver.predictor and history >= 1 and dt_prev:
+                        r = dt / dt_prev
+                        m.w.x.array[:] = m.w_n.x.array + r * (m.w_n.x.array - m.w_nm1.x.array)
+                    else:
+                        m.w.x.array[:] = m.w_n.x.array
+                    result = self.solver.solve()
+                    newton_total += result.iterations
+                    if result.converged:
+                        break
+                    m.w.x.array[:] = m.w_n.x.array
+                    failure = {"time": t + dt, "dt": dt, "reason": result.reason_name,
+                               "iterations": result.iterations}
+                    rejected_here += 1
+                    rejected_total += 1
+                    self.log(f"  step at t = {t + dt:.6g} s, dt = {dt:.3g} s failed "
+                             f"({result.reason_name} after {result.iterations} its): retrying smaller")
+                    dt = ctl.rejected_step(dt)
+                m.w_nm1.x.array[:] = m.w_n.x.array
+                m.w_n.x.array[:] = m.w.x.array
+                t += dt
+                step += 1
+                history += 1
+                dt_prev = dt
+                ctl.accepted(dt, result.iterations)
+                dts.append(dt)
+                its_list.append(result.iterations)
+                volume = self.granular_volume()
+                th = self.field_range("theta")
+                steplog.add({"step": step, "t": t, "dt": dt, "newton_iterations": result.iterations,
+                             "rejected_before": rejected_here, "max_speed": self.max_speed(),
+                             "theta_min": th[0], "theta_max": th[1], "granular_volume": volume,
+                             "wall_time": wallclock.time() - self.wall0})
+                if t >= next_output * (1 - 1e-9) or t >= t_end * (1 - 1e-12):
+                    writer.write(t)
+                    while next_output <= t * (1 + 1e-9):
+                        next_output += case.output.interval
+                if step % case.output.checkpoint_steps == 0 or \
+                        wallclock.time() - last_checkpoint > 60 * case.output.checkpoint_minutes:
+                    save_checkpoint()
+                    last_checkpoint = wallclock.time()
+                self._progress(t, t_end, dt, result.iterations, step)
+        except StepFailure as exc:
+            status = "failed"
+            hot = self.solver.residual_hotspot() if failure else {}
+            message = (f"{exc}: SNES {failure['reason']} after {failure['iterations']} iterations at "
+                       f"t = {failure['time']:.6g} s; largest residual in {hot.get('field')} at "
+                       f"x = {hot.get('x')}" if failure else str(exc))
+            m.w.x.array[:] = m.w_n.x.array
+        except FloatingPointError as exc:
+            status, message = "failed", str(exc)
+        save_checkpoint()
+        writer.close()
+        steplog.close()
+        self.log("")
+        summary = {
+            "status": status, "message": message, "case": case.name, "time": t, "end_time": t_end,
+            "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
+            "ranks": self.comm.size, "blocks": m.blocks, "steps": step, "rejected_steps": rejected_total,
+            "newton_iterations_total": newton_total,
+            "newton_iterations_per_step": {"mean": float(np.mean(its_list)) if its_list else 0.0,
+                                           "max": int(max(its_list)) if its_list else 0},
+            "dt": {"min": min(dts) if dts else None, "mean": float(np.mean(dts)) if dts else None,
+                   "max": max(dts) if dts else None},
+            "granular_volume": {"initial": volume0, "final": volume,
+                                "relative_error": (volume - volume0) / volume0},
+            "air_viscosity": case.material.air_viscosity,
+        }
+        write_summary(self.run_dir / "summary.json", rank, summary)
+        if status != "completed":
+            self.log(f"granflow: run failed: {message}. Last good state: {self.run_dir / 'checkpoint'}")
+            return 3
+        return 0
+
+    def _progress(self, t, t_end, dt, its, step):
+        if self.quiet or self.comm.rank != 0:
+            return
+        elapsed = wallclock.time() - self.wall0
+        eta = elapsed / max(t, 1e-30) * (t_end - t)
+        sys.stdout.write(f"\rt = {t:9.4f} / {t_end:g} s  dt = {dt:8.2e} s  Newton {its:2d}  step {step:6d}"
+                         f"  wall {elapsed:7.1f} s  ETA {eta:7.0f} s ")
+        sys.stdout.flush()

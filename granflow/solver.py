@@ -1,0 +1,127 @@
+"""One PETSc SNES over the active blocks: Newton with line search, MUMPS LU by default, every PETSc
+option overridable from the case (solver.petsc_options)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional
+
+import numpy as np
+from dolfinx import fem
+from dolfinx.fem.petsc import (apply_lifting, assemble_matrix, assemble_vector, create_matrix,
+                               create_vector, set_bc)
+from petsc4py import PETSc
+
+DEFAULT_OPTIONS = {
+    "snes_type": "newtonls",
+    "snes_linesearch_type": "bt",
+    "snes_stol": 0.0,
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+    "pc_factor_mat_solver_type": "mumps",
+    "mat_mumps_icntl_14": 200,      # MUMPS workspace headroom (%): fill-in grows once the bed flows
+    "mat_mumps_icntl_24": 1,        # detect null pivots instead of failing
+}
+
+REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
+
+
+@dataclass
+class SolveResult:
+    converged: bool
+    iterations: int
+    reason: int
+    residual: float
+
+    @property
+    def reason_name(self) -> str:
+        return REASONS.get(self.reason, str(self.reason))
+
+
+class NonlinearSolver:
+    """F(w) = 0 for the model's state w, starting from the values w holds."""
+
+    _count = 0
+
+    def __init__(self, model, case, options: Optional[Dict[str, object]] = None):
+        self.model = model
+        self.w = model.w
+        self.L = fem.form(model.F)
+        self.a = fem.form(model.J)
+        self.bcs = model.bcs
+        self.b = create_vector(self.L)
+        self.A = create_matrix(self.a)
+        self.x = self.w.vector.copy()
+        comm = model.mesh.comm
+        self.snes = PETSc.SNES().create(comm)
+        NonlinearSolver._count += 1
+        prefix = f"granflow{NonlinearSolver._count}_"
+        self.snes.setOptionsPrefix(prefix)
+        opts = PETSc.Options()
+        merged = dict(DEFAULT_OPTIONS)
+        merged.update({"snes_atol": case.solver.atol, "snes_rtol": case.solver.rtol,
+                       "snes_max_it": case.solver.max_iterations})
+        merged.update(case.solver.petsc_options)
+        merged.update(options or {})
+        for key, value in merged.items():
+            opts[prefix + key] = value
+        self.snes.setFunction(self._residual, self.b)
+        self.snes.setJacobian(self._jacobian, self.A)
+        self.snes.setFromOptions()
+        self.snes.getKSP().setFromOptions()
+        self.options = merged
+
+    def _update(self, x):
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        x.copy(self.w.vector)
+        self.w.vector.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
+    def _residual(self, snes, x, b):
+        self._update(x)
+        with b.localForm() as bl:
+            bl.set(0.0)
+        assemble_vector(b, self.L)
+        apply_lifting(b, [self.a], bcs=[self.bcs], x0=[x], scale=-1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        set_bc(b, self.bcs, x, -1.0)
+
+    def _jacobian(self, snes, x, A, P):
+        A.zeroEntries()
+        assemble_matrix(A, self.a, bcs=self.bcs)
+        A.assemble()
+
+    def solve(self) -> SolveResult:
+        self.w.vector.copy(self.x)
+        try:
+            self.snes.solve(None, self.x)
+        except PETSc.Error:
+            return SolveResult(False, self.snes.getIterationNumber(), -99, float("nan"))
+        reason = self.snes.getConvergedReason()
+        its = self.snes.getIterationNumber()
+        fnorm = self.snes.getFunctionNorm()
+        self._update(self.x)
+        finite = bool(np.isfinite(self.x.norm()))
+        return SolveResult(reason > 0 and finite, its, reason, fnorm)
+
+    def residual_hotspot(self) -> Dict[str, object]:
+        """Field and position of the largest residual entry at the current state (for failure messages)."""
+        self._residual(self.snes, self.w.vector, self.b)
+        values = self.b.array
+        model = self.model
+        best = {"field": None, "value": 0.0, "x": None}
+        n_local = len(values)
+        for f in model.fields:
+            dofs = model.dofs(f)
+            owned = dofs[dofs < n_local] if f != "u" else dofs[dofs < n_local]
+            if owned.size == 0:
+                continue
+            k = int(np.argmax(np.abs(values[owned])))
+            if abs(values[owned[k]]) >= abs(best["value"]):
+                V = model.space(f)
+                coords = V.tabulate_dof_coordinates()
+                bs = V.dofmap.index_map_bs
+                local_index = int(np.where(dofs == owned[k])[0][0]) // bs
+                best = {"field": f, "value": float(values[owned[k]]),
+                        "x": [float(c) for c in coords[local_index][:2]]}
+        comm = model.mesh.comm
+        everyone = comm.allgather(best)
+        return max(everyone, key=lambda r: abs(r["value"]))
