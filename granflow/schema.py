@@ -210,8 +210,10 @@ RHEOLOGY: Dict[str, Param] = {
                           source="model.md default"),
     "theta_min": F(0.05, "m^2/s^2", "lower bound kept on theta", gt=0,
                    source="assumption: exp(theta*/theta_min) far beyond eta_max"),
-    "pressure_floor": F(1.0, "Pa", "p_s of the smooth positive part p+ = (p + sqrt(p^2 + p_s^2))/2", gt=0,
-                        source="assumption: << rho_g g h of any bed"),
+    "pressure_floor": F(None, "Pa", "p_s of the smooth positive part p+ = (p + sqrt(p^2 + p_s^2))/2, the "
+                        "least confining pressure of the dissipation; null = rho_g |g| d (one grain layer)",
+                        gt=0, optional=True,
+                        source="assumption: without it theta runs away where p -> 0 at the free surface"),
     "theta_initial": F(0.3, "m^2/s^2", "initial (static) granular temperature theta_0", gt=0,
                        source="assumption (model.md): static zones sit below 0.5"),
 }
@@ -304,6 +306,8 @@ SOLVER: Dict[str, Any] = {
     "quadrature_degree": I(4, "-", "quadrature degree of the nonlinear forms", gt=0,
                            source="solver-notes.md: automatic degree was 3.2x slower"),
     "nitsche_penalty": F(20.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0),
+    "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
+                   "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-8, "-", "absolute tolerance on the scaled residual", gt=0),

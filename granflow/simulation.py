@@ -26,33 +26,37 @@ from .solver import NonlinearSolver
 from .timestepping import StepController, StepFailure, bdf_order
 
 
-def output_expressions(model):
+def output_expressions(model, names):
+    """UFL expressions of the requested output fields at the state the model holds."""
     ctx, mix, case = model.ctx, model.mixture, model.case
-    ex = {"u": ctx.now["u"], "p": ctx.now["p"], "eta": mix.eta, "shear_rate": mix.shear,
-          "inertial_number": mix.inertial_number(), "mean_diameter": mix.diameter}
-    for f in ("theta", "phi", "omega"):
-        if f in ctx.now:
-            ex[f] = ctx.now[f]
-    if case.is_tumbler:
-        omega_z = ctx.const(frames.tumbler_rotation(case.operation.rotation_speed))
-        ex["u_lab"] = frames.lab_velocity(ctx.now["u"], omega_z, ctx.ops.x)
-    return ex
+    make = {"u": lambda: ctx.now["u"], "p": lambda: ctx.now["p"], "theta": lambda: ctx.now["theta"],
+            "phi": lambda: ctx.now["phi"], "omega": lambda: ctx.now["omega"], "eta": lambda: mix.eta,
+            "shear_rate": lambda: mix.shear, "inertial_number": mix.inertial_number,
+            "mean_diameter": lambda: mix.diameter,
+            "u_lab": lambda: frames.lab_velocity(
+                ctx.now["u"], ctx.const(frames.tumbler_rotation(case.operation.rotation_speed)), ctx.ops.x)}
+    return {name: make[name]() for name in names}
 
 
 class Run:
     def __init__(self, case, run_dir: Optional[Path] = None, comm=MPI.COMM_WORLD, quiet: bool = False,
-                 mesh_cache: Optional[Path] = None):
+                 mesh_cache: Optional[Path] = None, model: Optional[Model] = None):
+        """model: a prebuilt Model (verification problems on their own meshes); else built from the case."""
         self.case, self.comm, self.quiet = case, comm, quiet
         self.run_dir = Path(run_dir) if run_dir is not None else case.run_dir
         self.wall0 = wallclock.time()
-        self.scene = build_mesh(case, comm, mesh_cache)
-        self.model = Model(case, self.scene)
+        self.model = model if model is not None else Model(case, build_mesh(case, comm, mesh_cache))
+        self.scene = self.model.scene
         self.solver = NonlinearSolver(self.model, case)
         self.controller = StepController.from_case(case.time)
         m = self.model
         self.phi_volume = ufl.as_ufl(m.ctx.now["phi"]) if "phi" in m.ctx.now else None
         self.cells = comm.allreduce(m.mesh.topology.index_map(2).size_local, op=MPI.SUM)
         self.dofs = m.W.dofmap.index_map.size_global * m.W.dofmap.index_map_bs
+        self.imposed_speed = 0.0               # max |u| of an imposed velocity (for the CFL bound)
+        self.prepared = model is not None      # a prebuilt model arrives with its initial state set
+        limit = case.solver.max_speed
+        self.speed_limit = limit if limit is not None else 20 * m.ctx.scales.velocity
 
     # -- helpers ------------------------------------------------------------------------------------
     def log(self, text: str, end: str = "\n") -> None:
@@ -74,9 +78,21 @@ class Run:
         return lo, hi
 
     def max_speed(self) -> float:
+        if "u" not in self.model.index:
+            return self.imposed_speed
         u = self.model.w.x.array[self.model.dofs("u")].reshape(-1, 2)
         local = float(np.max(np.linalg.norm(u, axis=1))) if u.size else 0.0
         return self.comm.allreduce(local, op=MPI.MAX)
+
+    def inadmissible(self) -> Optional[str]:
+        """Why a converged Newton state is not physical (theta < 0, runaway speed), or None."""
+        if "theta" in self.model.index and self.field_range("theta")[0] < 0:
+            return "a negative granular temperature"
+        if "u" in self.model.index and "p" in self.model.index:
+            speed = self.max_speed()
+            if not speed <= self.speed_limit:
+                return f"a speed of {speed:.3g} m/s (limit {self.speed_limit:.3g} m/s)"
+        return None
 
     # -- the loop -----------------------------------------------------------------------------------
     def execute(self, resume: bool = False) -> int:
@@ -86,7 +102,8 @@ class Run:
             self.run_dir.mkdir(parents=True, exist_ok=True)
             (self.run_dir / "case.yaml").write_text(case.to_yaml())
         self.comm.Barrier()
-        m.initial_state()
+        if not self.prepared:
+            m.initial_state()
         volume0 = self.granular_volume()
         t, step, history, dt_prev, next_output = 0.0, 0, 0, None, 0.0
         newton_total, rejected_total = 0, 0
@@ -102,7 +119,7 @@ class Run:
         elif resume:
             self.log(f"no checkpoint in {self.run_dir}: starting from t = 0")
         writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{step}.xdmf"),
-                             m.mesh, output_expressions(m), case.output.fields)
+                             m.mesh, output_expressions(m, case.output.fields), case.output.fields)
         steplog = StepLog(self.run_dir / "steps.csv", rank, append=state is not None)
         m.w.x.array[:] = m.w_n.x.array
         if state is None:
@@ -136,15 +153,16 @@ class Run:
                         m.w.x.array[:] = m.w_n.x.array
                     result = self.solver.solve()
                     newton_total += result.iterations
-                    if result.converged:
+                    problem = None if not result.converged else self.inadmissible()
+                    if result.converged and problem is None:
                         break
+                    reason = result.reason_name if problem is None else f"converged to {problem}"
                     m.w.x.array[:] = m.w_n.x.array
-                    failure = {"time": t + dt, "dt": dt, "reason": result.reason_name,
-                               "iterations": result.iterations}
+                    failure = {"time": t + dt, "dt": dt, "reason": reason, "iterations": result.iterations}
                     rejected_here += 1
                     rejected_total += 1
-                    self.log(f"  step at t = {t + dt:.6g} s, dt = {dt:.3g} s failed "
-                             f"({result.reason_name} after {result.iterations} its): retrying smaller")
+                    self.log(f"\n  step at t = {t + dt:.6g} s, dt = {dt:.3g} s failed "
+                             f"({reason} after {result.iterations} its): retrying smaller")
                     dt = ctl.rejected_step(dt)
                 m.w_nm1.x.array[:] = m.w_n.x.array
                 m.w_n.x.array[:] = m.w.x.array

@@ -64,6 +64,25 @@ def _size_fields(model, outline: Outline, mesh_opts, curves_by_name: Dict[str, l
     model.mesh.field.setAsBackgroundMesh(fmin)
 
 
+def tag_boundaries(mesh, markers: Dict[str, object]):
+    """Facet tags for a dolfinx-built mesh: markers maps a boundary name to a function x -> bool."""
+    from dolfinx import mesh as dmesh
+
+    fdim = mesh.topology.dim - 1
+    mesh.topology.create_connectivity(fdim, mesh.topology.dim)
+    indices, values = [], []
+    for name, marker in markers.items():
+        facets = dmesh.locate_entities_boundary(mesh, fdim, marker)
+        indices.append(facets)
+        values.append(np.full(len(facets), BOUNDARY_IDS[name], dtype=np.int32))
+    indices = np.concatenate(indices).astype(np.int32)
+    values = np.concatenate(values)
+    order = np.argsort(indices)
+    tags = dmesh.meshtags(mesh, fdim, indices[order], values[order])
+    tags.name = "boundaries"
+    return tags
+
+
 def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
     """Build the outline in gmsh, mesh it with triangles and write `path` (.msh). Rank 0 only."""
     import gmsh

@@ -51,7 +51,9 @@ def scene_scales(case, outline) -> Scales:
 class Model:
     """The discrete problem: space W, states w (new), w_n, w_nm1, residual F and Jacobian J, bcs."""
 
-    def __init__(self, case, scene, imposed: Optional[Dict[str, object]] = None):
+    def __init__(self, case, scene, imposed: Optional[Dict[str, object]] = None, extra=None):
+        """imposed: fields given instead of solved for (name -> UFL expression); extra: a callable
+        ctx -> form added to the residual (manufactured sources in verification)."""
         self.case, self.scene = case, scene
         mesh = scene.mesh
         self.mesh = mesh
@@ -101,7 +103,10 @@ class Model:
         if "segregation" in self.blocks:
             from . import segregation
             F += segregation.residual(ctx, self.mixture)
+        if extra is not None:
+            F += extra(ctx)
         self.F = F
+        self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
         self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
                            for f, i in self.index.items()}
@@ -154,6 +159,8 @@ class Model:
     def set_time(self, t: float) -> None:
         """Time-dependent data at the new time level t: rotating gravity (eq. 3.8-3.9)."""
         self.time.value = t
+        for hook in self.time_hooks:
+            hook(t)
         if self.case.is_tumbler:
             self.gravity.value[:] = frames.gravity_vector(t, self.case.operation.rotation_speed,
                                                           self.case.physics.gravity)

@@ -1,0 +1,174 @@
+"""Flow (M1, M2, Navier slip by Nitsche) and temperature (T1) against exact and manufactured solutions."""
+import math
+
+import numpy as np
+import pytest
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from granflow.closures import rheology
+from granflow.physics.model import Model
+from granflow.solver import NonlinearSolver
+
+from verification import rectangle_scene, tumbler_case
+
+
+def l2(mesh, e):
+    form = fem.form(ufl.inner(e, e) * ufl.dx(domain=mesh, metadata={"quadrature_degree": 8}))
+    return math.sqrt(mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM))
+
+
+def steady_solve(model, case):
+    """One implicit step with an enormous dt: the steady problem."""
+    model.ctx.ddt.set(1e9, None, 1)
+    solver = NonlinearSolver(model, case, {"snes_max_it": 30})
+    result = solver.solve()
+    assert result.converged, result
+    return result
+
+
+def pin_pressure(model, value_at_origin):
+    V, _ = model.W.sub(model.index["p"]).collapse()
+    dofs = fem.locate_dofs_geometrical((model.W.sub(model.index["p"]), V),
+                                       lambda x: np.isclose(x[0], 0.0) & np.isclose(x[1], 0.0))
+    pin = fem.Function(V)
+    pin.x.array[:] = value_at_origin
+    model.bcs.append(fem.dirichletbc(pin, dofs, model.W.sub(model.index["p"])))
+
+
+# ------------------------------------------------------------------------------------------------
+# Body-force channel with Navier slip on both walls: u = -(f/2 eta) [x (H - x) + lambda H] e_y
+# ------------------------------------------------------------------------------------------------
+H, LENGTH = 0.05, 0.1
+MATERIAL = {"density": 1500.0, "diameter": 1.0e-3, "slip_ratio": 5.0, "air_density": 1.2}
+THETA0 = 1.5
+
+
+@pytest.mark.parametrize("n", [4, 8, 16])
+def test_slip_channel_exact(n):
+    case = tumbler_case(
+        physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0}},
+        operation={"rotation_speed": 0.0}, material=MATERIAL)
+    scene = rectangle_scene(n, 2 * n, H, LENGTH, markers={
+        "wall": lambda x: np.isclose(x[0], 0.0) | np.isclose(x[0], H),
+        "outlet": lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
+    model = Model(case, scene)
+    mat, rh = case.material, case.physics.rheology
+    eta = float(rheology.granular_viscosity(THETA0, mat.diameter, mat.density, mat.eta0, mat.theta_star,
+                                            rh.eta_max, rh.theta_min))
+    f = (mat.density - mat.air_density) * case.physics.gravity
+    lam = mat.slip_ratio * mat.diameter
+
+    def exact(x):
+        return np.vstack([np.zeros(x.shape[1]), -(f / (2 * eta)) * (x[0] * (H - x[0]) + lam * H)])
+
+    Wu = model.W.sub(model.index["u"])
+    Vu, _ = Wu.collapse()
+    u_end = fem.Function(Vu)
+    u_end.interpolate(exact)
+    ends = scene.facet_tags.indices[scene.facet_tags.values == 2]
+    model.bcs.append(fem.dirichletbc(u_end, fem.locate_dofs_topological((Wu, Vu), 1, ends), Wu))
+    pin_pressure(model, 0.0)
+    model.initial_state()
+    model.assign("p", lambda x: np.zeros(x.shape[1]), model.w)
+    steady_solve(model, case)
+    u = model.extract("u", model.w)
+    x = ufl.SpatialCoordinate(scene.mesh)
+    u_ex = ufl.as_vector([0.0, -(f / (2 * eta)) * (x[0] * (H - x[0]) + lam * H)])
+    rel = l2(scene.mesh, u - u_ex) / l2(scene.mesh, u_ex)
+    print(f"channel n={n}: relative L2 error {rel:.2e} (u_wall/u_max = {lam * H / (H * H / 4 + lam * H):.3f})")
+    # The exact profile is quadratic, inside the P2 space: Nitsche slip is consistent, so the discrete
+    # solution is exact up to round-off on every mesh (a stronger statement than a convergence order).
+    assert rel < 1e-8
+
+
+# ------------------------------------------------------------------------------------------------
+# Manufactured steady solution of flow + temperature with the full eta(theta) law and dissipation
+# ------------------------------------------------------------------------------------------------
+MMS_MATERIAL = {"density": 10.0, "diameter": 0.1, "theta_star": 1.0, "eta0": 4.0, "k0": 4.0,
+                "friction": 0.5, "slip_ratio": 1.0, "air_density": 1.0}
+MMS_RHEOLOGY = {"eta_max": 1e12, "theta_min": 0.05, "pressure_floor": 1e-3, "shear_rate_floor": 1e-3}
+U0, P0, T0 = 0.1, 10.0, 1.0
+
+
+def mms_fields(x):
+    pi = math.pi
+    u = U0 * ufl.as_vector([pi * ufl.sin(pi * x[0]) ** 2 * ufl.sin(2 * pi * x[1]),
+                            -pi * ufl.sin(2 * pi * x[0]) * ufl.sin(pi * x[1]) ** 2])
+    p = P0 * (1 + 0.5 * ufl.cos(pi * x[0]) * ufl.sin(pi * x[1]))
+    theta = T0 * (1 + 0.3 * ufl.cos(pi * x[0]) * ufl.cos(pi * x[1]))
+    return u, p, theta
+
+
+def mms_sources(ctx):
+    """Strong residuals of M2 and T1 at the exact fields, and the boundary terms the weak form drops."""
+    mix, case = ctx.mixture_for_sources, ctx.case
+    x = ctx.ops.x
+    u, p, theta = mms_fields(x)
+    mat = case.material
+    rho = mix.rho_g
+    eta = rheology.granular_viscosity(theta, mix.diameter, mix.rho_g, mix.eta0, mix.theta_star,
+                                      mix.eta_max, mix.theta_min)
+    D = ufl.sym(ufl.grad(u))
+    sigma = -p * ufl.Identity(2) + 2 * eta * D
+    shear = rheology.shear_rate(D, mix.shear_floor)
+    p_plus = rheology.positive_part(p, mix.p_floor)
+    k = mix.conductivity
+    R_m = rho * ufl.grad(u) * u - ufl.div(sigma) - (rho - mix.rho_a) * ctx.gravity
+    R_t = (1.5 * rho * ufl.dot(u, ufl.grad(theta)) - ufl.div(k * ufl.grad(theta))
+           - 2 * eta * ufl.inner(D, D) + mix.mu * p_plus * shear)
+    n = ufl.FacetNormal(ctx.mesh)
+    traction = ufl.dot(sigma, n)
+    t_tan = traction - ufl.dot(traction, n) * n
+    v, s = ctx.tests["u"], ctx.tests["theta"]
+    sc = ctx.scales
+    F_m = -ufl.dot(R_m, v) * ctx.dx - ufl.dot(t_tan, v) * ctx.ds("wall")
+    F_t = -R_t * s * ctx.dx - k * ufl.dot(ufl.grad(theta), n) * s * ctx.ds("wall")
+    return (1.0 / (sc.density * sc.gravity)) * F_m \
+        + (1.0 / (mat.friction * sc.density * sc.gravity * sc.velocity)) * F_t
+
+
+def solve_mms(n):
+    case = tumbler_case(physics={"interface": False, "gravity": 0.1, "rheology": MMS_RHEOLOGY},
+                        operation={"rotation_speed": 0.0}, material=MMS_MATERIAL,
+                        solver={"quadrature_degree": 6})
+    scene = rectangle_scene(n, n, diagonal="right")     # no symmetry: no superconvergence of p
+
+    def extra(ctx):
+        from granflow.physics.mixture import Mixture
+        ctx.mixture_for_sources = Mixture(ctx)
+        return mms_sources(ctx)
+
+    model = Model(case, scene, extra=extra)
+    x = ufl.SpatialCoordinate(scene.mesh)
+    u_e, p_e, t_e = mms_fields(x)
+    for name, e in (("u", u_e), ("p", p_e), ("theta", t_e)):
+        V = model.space(name)
+        f = fem.Function(V)
+        f.interpolate(fem.Expression(e, V.element.interpolation_points()))
+        for state in (model.w, model.w_n, model.w_nm1):
+            model.assign(name, f, state)
+    pin_pressure(model, P0)
+    steady_solve(model, case)
+    u, p, theta = (model.extract(f, model.w) for f in ("u", "p", "theta"))
+    mesh = scene.mesh
+    return {"u": l2(mesh, u - u_e) / l2(mesh, u_e), "p": l2(mesh, p - p_e) / l2(mesh, p_e),
+            "theta": l2(mesh, theta - t_e) / l2(mesh, t_e)}
+
+
+def test_manufactured_flow_temperature():
+    meshes = [8, 16, 32, 64]
+    errors = [solve_mms(n) for n in meshes]
+    # P2 velocity alone would give order 3, but eta depends on the P1 temperature, whose O(h^2) error
+    # perturbs the stress at O(h^2): the coupled system's velocity converges at order 2 in L2.
+    theory = {"u": 2.0, "p": 2.0, "theta": 2.0}
+    observed = {}
+    for field, order in theory.items():
+        e = [row[field] for row in errors]
+        observed[field] = [math.log(e[i] / e[i + 1]) / math.log(2) for i in range(len(e) - 1)]
+        print(f"MMS {field}: L2 errors {['%.3e' % v for v in e]}, observed orders "
+              f"{['%.2f' % o for o in observed[field]]} (theory {order})")
+    for field, order in theory.items():
+        assert abs(observed[field][-1] - order) < 0.3, (field, observed[field])
