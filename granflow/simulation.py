@@ -23,7 +23,7 @@ from .output.fields import FieldWriter
 from .output.summary import StepLog, write_summary
 from .physics.model import Model
 from .solver import NonlinearSolver
-from .timestepping import StepController, StepFailure, bdf_order
+from .timestepping import StepController, StepFailure, bdf_order, finished
 
 
 def output_expressions(model, names):
@@ -139,7 +139,7 @@ class Run:
                 "volume0": volume0})
 
         try:
-            while t < t_end * (1 - 1e-12):
+            while not finished(t, t_end):
                 speed = self.max_speed()
                 dt = ctl.propose(t, t_end, speed, h)
                 rejected_here = 0
@@ -179,7 +179,7 @@ class Run:
                              "rejected_before": rejected_here, "max_speed": self.max_speed(),
                              "theta_min": th[0], "theta_max": th[1], "granular_volume": volume,
                              "wall_time": wallclock.time() - self.wall0})
-                if t >= next_output * (1 - 1e-9) or t >= t_end * (1 - 1e-12):
+                if t >= next_output * (1 - 1e-9) or finished(t, t_end):
                     writer.write(t)
                     while next_output <= t * (1 + 1e-9):
                         next_output += case.output.interval

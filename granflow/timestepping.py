@@ -33,7 +33,7 @@ class StepController:
         if self.cfl is not None and speed > 0:
             dt = min(dt, max(self.dt_min, self.cfl * h / speed))
         remaining = t_end - t
-        if dt >= remaining:
+        if dt >= remaining - 1e-9 * t_end:
             dt = remaining
         elif dt > 0.5 * remaining:
             dt = 0.5 * remaining      # avoid a sliver of a last step
@@ -56,6 +56,11 @@ class StepController:
             raise StepFailure(f"the step failed at dt_min = {self.dt_min:g} s")
         self.dt = max(self.dt_min, dt * self.cut)
         return self.dt
+
+
+def finished(t: float, t_end: float) -> bool:
+    """t has reached t_end (up to the round-off of summed steps)."""
+    return t >= t_end * (1 - 1e-9)
 
 
 def bdf_order(step_in_history: int) -> int:
