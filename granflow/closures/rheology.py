@@ -6,8 +6,18 @@ import ufl
 
 
 def clamp01(phi):
-    """phi clamped to [0, 1] inside material properties (solver-notes.md)."""
+    """phi clamped to [0, 1] (solver-notes.md)."""
     return ufl.min_value(ufl.max_value(phi, 0.0), 1.0)
+
+
+def phase_indicator(phi):
+    """The granular fraction seen by the material properties: smoothstep 3 phi^2 - 2 phi^3 of the clamped
+    phi. It is 0 and 1 with zero slope at both ends, so its derivative is continuous: a plain clamp's
+    slope jumps between 0 and 1 wherever phi sits at 0 or 1 to round-off (the whole bed and the air),
+    which broke Newton's quadratic convergence. Symmetric about 1/2, it keeps the interface at
+    phi = 1/2 and the weight of a symmetric interface profile."""
+    c = clamp01(phi)
+    return c * c * (3.0 - 2.0 * c)
 
 
 def granular_viscosity(theta, diameter, density, eta0, theta_star, eta_max, theta_min):
@@ -21,12 +31,13 @@ def granular_viscosity(theta, diameter, density, eta0, theta_star, eta_max, thet
     return 1.0 / (1.0 / eta_max + ufl.exp(-theta_star / theta_eff) / prefactor)
 
 
-def mixture_density(phi, rho_g, rho_a):
-    return rho_a + (rho_g - rho_a) * clamp01(phi)                           # (P1)
+def mixture_density(phase, rho_g, rho_a):
+    """phase: the granular fraction in [0, 1] (phase_indicator of phi)."""
+    return rho_a + (rho_g - rho_a) * phase                                  # (P1)
 
 
-def mixture_viscosity(phi, eta_g, eta_a):
-    return eta_a + (eta_g - eta_a) * clamp01(phi)                           # (P2)
+def mixture_viscosity(phase, eta_g, eta_a):
+    return eta_a + (eta_g - eta_a) * phase                                  # (P2)
 
 
 def shear_rate(strain, floor):

@@ -25,7 +25,7 @@ class Mixture:
         self.k0 = c(mat.k0)
 
         now = ctx.now
-        self.phi = rheology.clamp01(now["phi"]) if "phi" in now else 1.0
+        self.phi = rheology.phase_indicator(now["phi"]) if "phi" in now else 1.0
         if "omega" in now and mat.mixture_diameter:
             omega = rheology.clamp01(now["omega"])
             self.diameter = omega * c(mat.fine_diameter) + (1 - omega) * c(mat.coarse_diameter)
