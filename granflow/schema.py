@@ -310,8 +310,9 @@ SOLVER: Dict[str, Any] = {
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
-    "atol": F(1.0e-8, "-", "absolute tolerance on the scaled residual", gt=0),
-    "rtol": F(1.0e-7, "-", "relative tolerance on the scaled residual", gt=0),
+    "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
+              "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),
+    "rtol": F(1.0e-8, "-", "tolerance on the residual relative to the step's first one", gt=0),
     "petsc_options": Param("mapping", {}, "-", "PETSc options passed through (override the defaults)"),
 }
 

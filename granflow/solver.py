@@ -67,8 +67,39 @@ class NonlinearSolver:
         self.snes.setFunction(self._residual, self.b)
         self.snes.setJacobian(self._jacobian, self.A)
         self.snes.setFromOptions()
+        # Convergence on the RMS residual density: the 2-norm over sqrt(N) divided by the mean cell
+        # measure. Each block's residual is already dimensionless (divided by its load scale), so `atol`
+        # is the same fraction of the load for every block and on every mesh.
+        from mpi4py import MPI
+        import ufl
+        area = comm.allreduce(fem.assemble_scalar(fem.form(1.0 * ufl.dx(domain=model.mesh))), op=MPI.SUM)
+        cells = comm.allreduce(model.mesh.topology.index_map(model.mesh.topology.dim).size_local, op=MPI.SUM)
+        n = self.b.getSize()
+        self.norm_scale = np.sqrt(n) * area / cells
+        self.atol, self.rtol = float(merged["snes_atol"]), float(merged["snes_rtol"])
+        self.max_it = int(merged["snes_max_it"])
+        self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
         self.options = merged
+
+    def _converged(self, snes, it, norms):
+        _, _, fnorm = norms
+        reason = PETSc.SNES.ConvergedReason
+        if it == 0:
+            self.f0 = fnorm
+        if not np.isfinite(fnorm):
+            return reason.DIVERGED_FNORM_NAN
+        if fnorm / self.norm_scale < self.atol:
+            return reason.CONVERGED_FNORM_ABS
+        if it > 0 and fnorm < self.rtol * self.f0:
+            return reason.CONVERGED_FNORM_RELATIVE
+        if it >= self.max_it:
+            return reason.DIVERGED_MAX_IT
+        return reason.CONVERGED_ITERATING
+
+    def residual_density(self) -> float:
+        """RMS residual density of the last solve (the quantity `atol` bounds)."""
+        return self.snes.getFunctionNorm() / self.norm_scale
 
     def _update(self, x):
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)

@@ -34,7 +34,8 @@ class Mixture:
         self.rho = rheology.mixture_density(self.phi, self.rho_g, self.rho_a)           # (P1)
         u = now["u"]
         self.D = ops.strain(u)
-        self.shear = rheology.shear_rate(self.D, self.shear_floor)
+        # An imposed shear rate (a verification column sheared uniformly, no flow solve) replaces D(u)'s.
+        self.shear = now["shear_rate"] if "shear_rate" in now else rheology.shear_rate(self.D, self.shear_floor)
         if "theta" in now:
             self.theta = now["theta"]
         else:

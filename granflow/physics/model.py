@@ -159,11 +159,11 @@ class Model:
     def set_time(self, t: float) -> None:
         """Time-dependent data at the new time level t: rotating gravity (eq. 3.8-3.9)."""
         self.time.value = t
-        for hook in self.time_hooks:
-            hook(t)
         if self.case.is_tumbler:
             self.gravity.value[:] = frames.gravity_vector(t, self.case.operation.rotation_speed,
                                                           self.case.physics.gravity)
+        for hook in self.time_hooks:      # after gravity: imposed data may override it
+            hook(t)
 
     def integral(self, expr) -> float:
         """int expr dV over the domain (2 pi r weight when axisymmetric), reduced over ranks."""
