@@ -12,7 +12,7 @@ from granflow.closures import rheology
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
 
-from verification import rectangle_scene, tumbler_case
+from granflow.verification import rectangle_scene, tumbler_case
 
 
 def l2(mesh, e):

@@ -14,7 +14,7 @@ from petsc4py import PETSc
 from granflow.physics.model import Model
 from granflow.simulation import Run
 
-from verification import rectangle_scene, tumbler_case
+from granflow.verification import rectangle_scene, tumbler_case
 
 R, CENTRE = 0.15, (0.5, 0.75)
 

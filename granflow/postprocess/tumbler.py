@@ -1,0 +1,120 @@
+"""Tumbler measures in the lab frame (model.md, Outputs; thesis chapter 3): the free surface phi = 1/2,
+its chord and angle, surface-parallel velocity profiles along the surface normal at fractions of the
+chord, and the active depth h (zero crossing of the surface-parallel lab velocity).
+
+Lab frame: tumbler-frame coordinates and vectors turned by frames.lab_rotation_angle(t), so gravity
+points down (-y)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from .. import frames
+from .fields import interpolator, level_segments, rotation_matrix
+
+
+@dataclass
+class Surface:
+    upper: np.ndarray        # chord end at the top of the slope (lab frame)
+    lower: np.ndarray
+    tangent: np.ndarray      # unit, pointing down-slope
+    normal: np.ndarray       # unit, pointing into the bed
+    length: float
+    angle_deg: float         # chord angle to the horizontal
+
+
+def to_lab(x: np.ndarray, vectors: Dict[str, np.ndarray], t: float, omega: float):
+    R = rotation_matrix(frames.lab_rotation_angle(t, omega))
+    return x @ R.T, {k: v @ R.T for k, v in vectors.items()}
+
+
+def main_surface(x: np.ndarray, cells: np.ndarray, phi: np.ndarray) -> Surface:
+    """The longest connected piece of the phi = 1/2 contour and its chord."""
+    segs = level_segments(x, cells, phi, 0.5)
+    if len(segs) == 0:
+        raise ValueError("no free surface (phi = 1/2) in the field")
+    pts = np.round(segs.reshape(-1, 2), 10)
+    _, ids = np.unique(pts, axis=0, return_inverse=True)
+    ids = ids.reshape(-1, 2)
+    parent = list(range(ids.max() + 1))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in ids:
+        parent[find(a)] = find(b)
+    roots = np.array([find(a) for a, _ in ids])
+    lengths = {r: np.sum(np.linalg.norm(segs[roots == r, 1] - segs[roots == r, 0], axis=1)) for r in set(roots)}
+    main = max(lengths, key=lengths.get)
+    p = segs[roots == main].reshape(-1, 2)
+    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    a, b = p[i], p[j]
+    upper, lower = (a, b) if a[1] >= b[1] else (b, a)
+    chord = lower - upper
+    length = float(np.linalg.norm(chord))
+    tangent = chord / length
+    normal = np.array([tangent[1], -tangent[0]])
+    if normal[1] > 0:            # into the bed = the side gravity points to
+        normal = -normal
+    angle = float(np.degrees(np.arcsin(min(1.0, abs(tangent[1])))))
+    return Surface(upper, lower, tangent, normal, length, angle)
+
+
+def chord_profile(surface: Surface, x, cells, u_lab, phi, fraction: float, samples: int = 200):
+    """Surface-parallel lab velocity u_x' along the normal from the chord point at `fraction` of L
+    (measured from the upper end) to the wall. Returns depths s [m], u_x' [m/s] and the bed depth."""
+    start = surface.upper + fraction * surface.length * surface.tangent
+    f_u, f_phi = interpolator(x, cells, u_lab), interpolator(x, cells, phi)
+    reach = np.ptp(x[:, 0]) + np.ptp(x[:, 1])
+    s = np.linspace(0.0, reach, 4 * samples)
+    p = start[None, :] + s[:, None] * surface.normal[None, :]
+    inside = np.isfinite(f_phi(p))
+    if not inside.any():
+        raise ValueError("chord point outside the mesh")
+    depth = float(s[np.where(inside)[0][-1]]) if inside.all() else float(s[np.argmin(inside[1:]) ])
+    s = np.linspace(0.0, depth, samples)
+    p = start[None, :] + s[:, None] * surface.normal[None, :]
+    ux = f_u(p) @ surface.tangent
+    ok = np.isfinite(ux)
+    return s[ok], ux[ok], depth
+
+
+def active_depth(s: np.ndarray, ux: np.ndarray) -> Optional[float]:
+    """Depth of the first sign change of u_x' from down-slope (+) to up-slope (-); None if none."""
+    sign = ux > 0
+    if not sign[0]:
+        return None
+    k = np.where(~sign)[0]
+    if k.size == 0:
+        return None
+    i = k[0]
+    return float(s[i - 1] + (s[i] - s[i - 1]) * ux[i - 1] / (ux[i - 1] - ux[i]))
+
+
+def surface_measures(x, cells, values: Dict[str, np.ndarray], t: float, omega: float,
+                     fractions=(0.2, 0.5, 0.8)) -> Dict[str, object]:
+    """Chord, angle and the profiles' active depths at the given fractions, in the lab frame."""
+    xl, vec = to_lab(x, {"u_lab": values["u_lab"]}, t, omega)
+    surface = main_surface(xl, cells, values["phi"])
+    out: Dict[str, object] = {"t": t, "chord_length": surface.length, "angle_deg": surface.angle_deg,
+                              "profiles": []}
+    for f in fractions:
+        s, ux, depth = chord_profile(surface, xl, cells, vec["u_lab"], values["phi"], f)
+        out["profiles"].append({"fraction": f, "depth": s.tolist(), "u_parallel": ux.tolist(),
+                                "bed_depth": depth, "active_depth": active_depth(s, ux),
+                                "surface_velocity": float(ux[0]) if len(ux) else float("nan")})
+    return out
+
+
+def profile_rows(measures: Dict[str, object]) -> List[Dict[str, float]]:
+    rows = []
+    for prof in measures["profiles"]:
+        for s, u in zip(prof["depth"], prof["u_parallel"]):
+            rows.append({"t": measures["t"], "fraction": prof["fraction"], "depth": s, "u_parallel": u})
+    return rows
