@@ -1,0 +1,63 @@
+"""Tumbler measures on synthetic fields with a known answer: a bed below a plane surface tilted by beta,
+with a surface-parallel velocity U (1 - s/h0) along the depth s: the chord angle is beta, the active depth
+h0 at every chord point, the surface velocity U; the same numbers in a rotated (tumbler) frame."""
+import math
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from granflow import frames
+from granflow.case import load_case
+from granflow.geometry import build_mesh
+from granflow.postprocess.fields import rotation_matrix
+from granflow.postprocess.tumbler import surface_measures
+
+from conftest import CASES
+
+BETA, H0, U, LEVEL = math.radians(30.0), 0.025, 0.12, -0.02
+
+
+@pytest.fixture(scope="module")
+def drum_mesh(tmp_path_factory):
+    case = load_case(CASES / "drum.yaml", ["scene.mesh.size=0.003", "scene.mesh.surface_size=null"])
+    scene = build_mesh(case, MPI.COMM_SELF, tmp_path_factory.mktemp("mesh"))
+    x = scene.mesh.geometry.x[:, :2].copy()
+    n = scene.mesh.topology.index_map(2).size_local
+    cells = scene.mesh.geometry.dofmap.array.reshape(-1, 3)[:n]
+    return x, cells
+
+
+def synthetic_lab_fields(x):
+    """Lab frame: surface through (0, LEVEL) descending to +x at angle BETA."""
+    tangent = np.array([math.cos(BETA), -math.sin(BETA)])          # down-slope
+    normal = np.array([-math.sin(BETA), -math.cos(BETA)])          # into the bed
+    depth = (x - np.array([0.0, LEVEL])) @ normal                  # > 0 in the bed
+    phi = 1 / (1 + np.exp(-depth / 0.002))
+    speed = U * (1 - depth / H0)
+    u = speed[:, None] * tangent[None, :]
+    return {"phi": phi, "u_lab": u}
+
+
+def check(measures):
+    assert abs(measures["angle_deg"] - math.degrees(BETA)) < 0.5
+    for prof in measures["profiles"]:
+        assert prof["active_depth"] == pytest.approx(H0, rel=0.03), prof["fraction"]
+        assert prof["surface_velocity"] == pytest.approx(U, rel=0.03)
+        assert 0 < prof["active_depth"] < prof["bed_depth"]
+
+
+def test_measures_in_the_lab_frame(drum_mesh):
+    x, cells = drum_mesh
+    check(surface_measures(x, cells, synthetic_lab_fields(x), t=0.0, omega=0.3))
+
+
+def test_measures_from_a_rotated_tumbler_frame(drum_mesh):
+    """The same lab picture seen from a tumbler turned by -omega t gives the same numbers."""
+    x, cells = drum_mesh
+    t, omega = 3.7, 0.3
+    R = rotation_matrix(frames.lab_rotation_angle(t, omega))     # tumbler -> lab
+    lab_x = x @ R.T                                               # where each tumbler node is in the lab
+    lab = synthetic_lab_fields(lab_x)
+    tumbler_fields = {"phi": lab["phi"], "u_lab": lab["u_lab"] @ R}   # vectors back in tumbler components
+    check(surface_measures(x, cells, tumbler_fields, t=t, omega=omega))
