@@ -201,6 +201,9 @@ MATERIAL: Dict[str, Param] = {
     "air_bulk_viscosity": F(1.8e-5, "Pa s", "closed tumblers: air gets p = -zeta_a div u so its pressure "
                             "stays at the gauge zero (fixes the pressure level without a fixed air point)",
                             gt=0, source="assumption: equal to the air viscosity"),
+    "air_relief_fraction": F(0.05, "-", "the pressure relief acts only where phi < this (pure air): a "
+                             "granular film at a wall keeps its pressure and carries the bed's weight",
+                             gt=0, le=0.5, source="assumption: a relieved film lubricated the bed (measured)"),
 }
 
 RHEOLOGY: Dict[str, Param] = {

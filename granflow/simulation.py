@@ -60,9 +60,15 @@ class Run:
 
     # -- helpers ------------------------------------------------------------------------------------
     def log(self, text: str, end: str = "\n") -> None:
-        if self.comm.rank == 0 and not self.quiet:
+        """A message for the terminal (unless quiet) and, always, for run.log in the run folder."""
+        if self.comm.rank != 0:
+            return
+        if not self.quiet:
             sys.stdout.write(text + end)
             sys.stdout.flush()
+        if text.strip():
+            with open(self.run_dir / "run.log", "a") as f:
+                f.write(f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
 
     def granular_volume(self) -> float:
         if self.phi_volume is None:
@@ -101,6 +107,8 @@ class Run:
         if rank == 0:
             self.run_dir.mkdir(parents=True, exist_ok=True)
             (self.run_dir / "case.yaml").write_text(case.to_yaml())
+        self.log(f"granflow run {case.name}: {self.cells} cells, {self.dofs} dofs, {self.comm.size} rank(s), "
+                 f"blocks {', '.join(m.blocks)}")
         self.comm.Barrier()
         if not self.prepared:
             m.initial_state()
@@ -200,7 +208,7 @@ class Run:
         save_checkpoint()
         writer.close()
         steplog.close()
-        self.log("")
+        self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {rejected_total} rejected)")
         summary = {
             "status": status, "message": message, "case": case.name, "time": t, "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,

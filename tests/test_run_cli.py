@@ -70,3 +70,28 @@ def test_serial_and_two_ranks_agree(tmp_path):
         b = np.array([p[k] for k in s])
         scale = np.max(np.abs(a))
         assert np.max(np.abs(a - b)) <= 1e-8 * scale, (name, np.max(np.abs(a - b)) / scale)
+
+
+def test_drum_yields_and_flows_down_slope(tmp_path):
+    """Coarse drum at 0.3 rad/s, 3 s: the bed has yielded (surface past 15 degrees and flowing). In the lab
+    frame the surface velocity points down-slope at 0.2, 0.5 and 0.8 L, the surface angle lies between
+    15 and 45 degrees and the zero-velocity line lies inside the bed."""
+    from granflow.postprocess.fields import FieldSeries
+    from granflow.postprocess.tumbler import surface_measures
+
+    out = tmp_path / "drum"
+    run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet", "--set", "time.end_time=3.0",
+             "--set", "scene.mesh.size=0.01", "--set", "scene.mesh.surface_size=null",
+             "--set", "physics.rheology.theta_initial=1.2", "--set", "output.interval=0.5"], cwd=tmp_path)
+    summary = json.loads((out / "summary.json").read_text())
+    print((out / "run.log").read_text())
+    assert summary["status"] == "completed"
+    assert summary["newton_iterations_per_step"]["mean"] <= 4
+    series = FieldSeries(out)
+    m = surface_measures(series.x, series.cells, series.at(len(series.times) - 1), series.times[-1], 0.3)
+    print({k: v for k, v in m.items() if k != "profiles"},
+          [(p["fraction"], p["surface_velocity"], p["active_depth"], p["bed_depth"]) for p in m["profiles"]])
+    assert 15.0 < m["angle_deg"] < 45.0
+    for prof in m["profiles"]:
+        assert prof["surface_velocity"] > 0, prof["fraction"]                 # down-slope
+        assert prof["active_depth"] is not None and 0 < prof["active_depth"] < prof["bed_depth"]

@@ -8,6 +8,7 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from .. import frames
+from ..closures import rheology
 from ..geometry.shapes import BOUNDARY_IDS
 
 
@@ -36,11 +37,14 @@ def residual(ctx, mix):
 
     F_mass = -q * ops.div(u) * w * dx                                                 # (M1)
     if case.is_tumbler and "phi" in ctx.now:
-        # Closed tumbler: the air relieves pressure, p = -zeta div u with zeta = zeta_a eta/eta_a/(1-phi)
-        # (zeta_a in pure air, effectively incompressible wherever there is granular material), so p
-        # stays at the gauge zero in the air and its level is fixed without a point that is always air.
-        zeta = ctx.const(case.material.air_bulk_viscosity / case.material.air_viscosity) * eta
-        F_mass -= (1 - mix.phi) / zeta * p * q * w * dx
+        # Closed tumbler: pure air (phi < phi_r) relieves pressure, p = -zeta_a div u, so p stays at the
+        # gauge zero in the air and its level is fixed without a point that is always air. Mixture films
+        # (phi >= phi_r) stay incompressible: relieved, a film at a wall lost its pressure, hence its
+        # dissipation, and lubricated the bed into a runaway.
+        zeta_a = ctx.const(case.material.air_bulk_viscosity)
+        phi_r = ctx.const(case.material.air_relief_fraction)
+        relief = 1 - rheology.phase_indicator(ctx.now["phi"] / phi_r)
+        F_mass -= relief / zeta_a * p * q * w * dx
 
     s = ctx.scales
     return (1.0 / (s.density * s.gravity)) * F_momentum + (s.length / s.velocity) * F_mass

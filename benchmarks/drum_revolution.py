@@ -1,0 +1,93 @@
+"""Speed against error of the coupled solver on the drum (issue 3).
+
+One revolution (t = 2 pi / omega) of cases/drum.yaml at each rotation speed on each mesh: wall time,
+cells, dofs, steps, rejected steps, Newton iterations per step (mean, max), status, and the mid-chord
+active depth at the end against the finest mesh. Writes results/drum_revolution.{csv,json,png}.
+
+    .venv/bin/python benchmarks/drum_revolution.py [--speeds 0.3 1.2] [--sizes 0.01 0.0075 0.005]
+"""
+import argparse
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results"
+
+
+def run(speed, size, folder, extra):
+    end = 2 * math.pi / speed
+    cmd = [sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / "drum.yaml"), "--quiet",
+           "--out", str(folder), "--set", f"operation.rotation_speed={speed}", "--set", f"scene.mesh.size={size}",
+           "--set", "scene.mesh.surface_size=null", "--set", f"time.end_time={end}",
+           "--set", f"output.interval={end / 20}"] + [a for e in extra for a in ("--set", e)]
+    subprocess.run(cmd, cwd=ROOT, check=False)
+    return json.loads((folder / "summary.json").read_text())
+
+
+def mid_chord_depth(folder, speed):
+    from granflow.postprocess.fields import FieldSeries
+    from granflow.postprocess.tumbler import surface_measures
+    series = FieldSeries(folder)
+    values = series.at(len(series.times) - 1)
+    m = surface_measures(series.x, series.cells, values, series.times[-1], speed, fractions=(0.5,))
+    return m["profiles"][0]["active_depth"], m["angle_deg"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.3, 1.2])
+    ap.add_argument("--sizes", type=float, nargs="+", default=[0.01, 0.0075, 0.005])
+    ap.add_argument("--set", dest="extra", action="append", default=[])
+    args = ap.parse_args()
+    rows = []
+    for speed in args.speeds:
+        for size in args.sizes:
+            folder = OUT / f"drum_w{speed:g}_h{size:g}"
+            s = run(speed, size, folder, args.extra)
+            depth, angle = (None, None)
+            if s["status"] == "completed":
+                try:
+                    depth, angle = mid_chord_depth(folder, speed)
+                except ValueError:
+                    pass
+            row = {"omega": speed, "mesh_size": size, "cells": s["cells"], "dofs": s["dofs"],
+                   "status": s["status"], "simulated_time": s["time"], "wall_time": s["wall_time"],
+                   "steps": s["steps"], "rejected_steps": s["rejected_steps"],
+                   "newton_mean": s["newton_iterations_per_step"]["mean"],
+                   "newton_max": s["newton_iterations_per_step"]["max"],
+                   "mid_chord_active_depth": depth, "surface_angle_deg": angle}
+            rows.append(row)
+            print(row, flush=True)
+    for speed in args.speeds:
+        sel = [r for r in rows if r["omega"] == speed]
+        finest = min(sel, key=lambda r: r["mesh_size"])
+        for r in sel:
+            ok = r["mid_chord_active_depth"] is not None and finest["mid_chord_active_depth"] is not None
+            r["depth_difference_to_finest"] = (abs(r["mid_chord_active_depth"] - finest["mid_chord_active_depth"])
+                                               if ok else None)
+    OUT.mkdir(exist_ok=True)
+    with open(OUT / "drum_revolution.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    (OUT / "drum_revolution.json").write_text(json.dumps(rows, indent=2))
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for speed in args.speeds:
+        sel = [r for r in rows if r["omega"] == speed]
+        ax.plot([r["cells"] for r in sel], [r["wall_time"] / 60 for r in sel], "o-", label=f"omega = {speed:g} rad/s")
+    ax.set_xlabel("cells")
+    ax.set_ylabel("wall time per revolution [min]")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(OUT / "drum_revolution.png", dpi=100)
+
+
+if __name__ == "__main__":
+    main()
