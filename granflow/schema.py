@@ -209,6 +209,9 @@ MATERIAL: Dict[str, Param] = {
 RHEOLOGY: Dict[str, Param] = {
     "eta_max": F(1.0e5, "Pa s", "smooth cap of eta_g(theta) (static material creeps at ~mu p/eta_max)",
                  gt=0, source="assumption (model.md): measure its effect"),
+    "eta_min": F(1.0, "Pa s", "smooth lower bound of eta_g: unconfined granular films at walls cannot turn "
+                 "water-like and run away", ge=0,
+                 source="assumption: an order below the flowing zones' 10-100 Pa s (model.md); measure its effect"),
     "shear_rate_floor": F(1.0e-3, "1/s", "gamma_dot_0 in |gamma_dot| = sqrt(2D:D + gamma_dot_0^2)", gt=0,
                           source="model.md default"),
     "theta_min": F(0.05, "m^2/s^2", "lower bound kept on theta", gt=0,
@@ -240,8 +243,10 @@ PERCOLATION: Dict[str, Param] = {
 
 SEGREGATION: Dict[str, Param] = {
     "omega0": F(0.2, "-", "initial uniform fines mass fraction", ge=0, le=1),
-    "diffusivity": F(1.0e-7, "m^2/s", "numerical diffusion D_omega (no physical meaning; measured)", ge=0,
-                     source="assumption: small against S H for the default scenes"),
+    "diffusivity": F(0.0, "m^2/s", "isotropic diffusion D_omega (thesis: no physical meaning; measured)", ge=0),
+    "upwind_factor": F(1.0, "-", "streamline-upwind diffusion c h (u u/|u| + v_s g g) along the transport "
+                       "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
+                       source="benchmarks/segregation_shocks: c = 1 keeps omega in [0, 1] at shocks"),
     "percolation": PERCOLATION,
 }
 
@@ -311,6 +316,7 @@ SOLVER: Dict[str, Any] = {
     "nitsche_penalty": F(20.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
+    "fraction_tolerance": F(0.05, "-", "a step whose omega leaves [-tol, 1 + tol] is rejected", gt=0),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "

@@ -53,6 +53,7 @@ class Run:
         self.phi_volume = ufl.as_ufl(m.ctx.now["phi"]) if "phi" in m.ctx.now else None
         self.cells = comm.allreduce(m.mesh.topology.index_map(2).size_local, op=MPI.SUM)
         self.dofs = m.W.dofmap.index_map.size_global * m.W.dofmap.index_map_bs
+        self.omega_tolerance = case.solver.fraction_tolerance
         self.imposed_speed = 0.0               # max |u| of an imposed velocity (for the CFL bound)
         self.prepared = model is not None      # a prebuilt model arrives with its initial state set
         limit = case.solver.max_speed
@@ -75,10 +76,14 @@ class Run:
             return self.model.integral(1.0)
         return self.model.integral(self.phi_volume)
 
-    def field_range(self, field: str):
+    def field_range(self, field: str, granular_only: bool = False):
+        """(min, max) of a P1 field of the current state; granular_only: where phi >= 1/2 (omega has no
+        meaning in air)."""
         if field not in self.model.index:
             return (math.nan, math.nan)
         a = self.model.w.x.array[self.model.dofs(field)]
+        if granular_only and "phi" in self.model.index:
+            a = a[self.model.w.x.array[self.model.dofs("phi")] >= 0.5]
         lo = self.comm.allreduce(float(a.min()) if a.size else math.inf, op=MPI.MIN)
         hi = self.comm.allreduce(float(a.max()) if a.size else -math.inf, op=MPI.MAX)
         return lo, hi
@@ -94,6 +99,10 @@ class Run:
         """Why a converged Newton state is not physical (theta < 0, runaway speed), or None."""
         if "theta" in self.model.index and self.field_range("theta")[0] < 0:
             return "a negative granular temperature"
+        if "omega" in self.model.index:
+            lo, hi = self.field_range("omega", granular_only=True)
+            if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance:
+                return f"a fines fraction outside [0, 1] ({lo:.3g} to {hi:.3g})"
         if "u" in self.model.index and "p" in self.model.index:
             speed = self.max_speed()
             if not speed <= self.speed_limit:

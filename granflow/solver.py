@@ -13,7 +13,7 @@ from petsc4py import PETSc
 
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
-    "snes_linesearch_type": "bt",
+    "snes_linesearch_type": "l2",   # coarse drum through the yield: 0 rejected steps (bt: 8), half the time
     "snes_stol": 0.0,
     "ksp_type": "preonly",
     "pc_type": "lu",

@@ -47,12 +47,12 @@ class ShearColumn:
     S = K * D_C * (1 - D_F / D_C) * GAMMA_DOT           # 0.02 m/s: shocks meet at H/S = 5 s
 
     def __init__(self, ny, omega0, diffusivity, t_end, dt, run_dir: Path, gravity=None, fixed_dt=True,
-                 width=None, nx=2, atol=1e-11, diagonal="crossed"):
+                 width=None, nx=2, atol=1e-11, diagonal="crossed", upwind=0.0):
         width = self.WIDTH if width is None else width
         case = tumbler_case(
             material={"fine_diameter": self.D_F, "coarse_diameter": self.D_C},
             physics={"temperature": False, "interface": False, "segregation": True,
-                     "segregation_params": {"omega0": omega0, "diffusivity": diffusivity,
+                     "segregation_params": {"omega0": omega0, "diffusivity": diffusivity, "upwind_factor": upwind,
                                             "percolation": {"law": "thesis_linear", "K": self.K}}},
             operation={"rotation_speed": 0.0},
             time={"end_time": t_end, "dt_initial": dt, "dt_min": dt if fixed_dt else dt * 1e-3,

@@ -57,7 +57,7 @@ def test_slip_channel_exact(n):
     model = Model(case, scene)
     mat, rh = case.material, case.physics.rheology
     eta = float(rheology.granular_viscosity(THETA0, mat.diameter, mat.density, mat.eta0, mat.theta_star,
-                                            rh.eta_max, rh.theta_min))
+                                            rh.eta_max, rh.theta_min, rh.eta_min))
     f = (mat.density - mat.air_density) * case.physics.gravity
     lam = mat.slip_ratio * mat.diameter
 
@@ -89,7 +89,7 @@ def test_slip_channel_exact(n):
 # ------------------------------------------------------------------------------------------------
 MMS_MATERIAL = {"density": 10.0, "diameter": 0.1, "theta_star": 1.0, "eta0": 4.0, "k0": 4.0,
                 "friction": 0.5, "slip_ratio": 1.0, "air_density": 1.0}
-MMS_RHEOLOGY = {"eta_max": 1e12, "theta_min": 0.05, "pressure_floor": 1e-3, "shear_rate_floor": 1e-3}
+MMS_RHEOLOGY = {"eta_max": 1e12, "eta_min": 0.0, "theta_min": 0.05, "pressure_floor": 1e-3, "shear_rate_floor": 1e-3}
 U0, P0, T0 = 0.1, 10.0, 1.0
 
 
@@ -110,7 +110,7 @@ def mms_sources(ctx):
     mat = case.material
     rho = mix.rho_g
     eta = rheology.granular_viscosity(theta, mix.diameter, mix.rho_g, mix.eta0, mix.theta_star,
-                                      mix.eta_max, mix.theta_min)
+                                      mix.eta_max, mix.theta_min, mix.eta_min)
     D = ufl.sym(ufl.grad(u))
     sigma = -p * ufl.Identity(2) + 2 * eta * D
     shear = rheology.shear_rate(D, mix.shear_floor)

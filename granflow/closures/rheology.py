@@ -20,15 +20,15 @@ def phase_indicator(phi):
     return c * c * (3.0 - 2.0 * c)
 
 
-def granular_viscosity(theta, diameter, density, eta0, theta_star, eta_max, theta_min):
-    """eta_g = eta0 rho_g d^2 exp(theta*/theta), capped smoothly at eta_max (R1).
+def granular_viscosity(theta, diameter, density, eta0, theta_star, eta_max, theta_min, eta_min=0.0):
+    """eta_g = eta0 rho_g d^2 exp(theta*/theta), capped smoothly at eta_max and bounded below by eta_min (R1).
 
-    Written as the harmonic combination 1 / (1/eta_max + exp(-theta*/theta) / (eta0 rho_g d^2)),
-    which never overflows: exp(-theta*/theta) -> 0 as theta -> 0. theta is bounded below by theta_min.
+    Written as eta_min + 1 / (1/eta_max + exp(-theta*/theta) / (eta0 rho_g d^2)), which never overflows:
+    exp(-theta*/theta) -> 0 as theta -> 0. theta is bounded below by theta_min.
     """
     theta_eff = ufl.max_value(theta, theta_min)
     prefactor = eta0 * density * diameter ** 2
-    return 1.0 / (1.0 / eta_max + ufl.exp(-theta_star / theta_eff) / prefactor)
+    return eta_min + 1.0 / (1.0 / eta_max + ufl.exp(-theta_star / theta_eff) / prefactor)
 
 
 def mixture_density(phase, rho_g, rho_a):

@@ -17,7 +17,7 @@ class Mixture:
         self.eta_a = c(mat.air_viscosity)
         self.mu = c(mat.friction)
         self.theta_star, self.eta0 = c(mat.theta_star), c(mat.eta0)
-        self.eta_max, self.theta_min = c(rh.eta_max), c(rh.theta_min)
+        self.eta_max, self.eta_min, self.theta_min = c(rh.eta_max), c(rh.eta_min), c(rh.theta_min)
         p_floor = rh.pressure_floor
         if p_floor is None:
             p_floor = mat.density * case.physics.gravity * mat.diameter   # one grain layer
@@ -41,7 +41,8 @@ class Mixture:
         else:
             self.theta = c(rh.theta_initial)
         self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
-                                                 self.theta_star, self.eta_max, self.theta_min)  # (R1)
+                                                 self.theta_star, self.eta_max, self.theta_min,
+                                                 self.eta_min)                                   # (R1)
         self.eta = rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)          # (P2)
         self.p_plus = rheology.positive_part(now["p"], self.p_floor) if "p" in now else None
         self.conductivity = self.k0 * self.rho_g * self.diameter ** 2                    # k' = k0 rho_g d^2

@@ -1,14 +1,19 @@
-"""Fines transport (S1, S2) in conservative form:
-    d omega/dt + div(u omega + J_s) = div(D_omega grad omega),   J_s = phi omega v_s(|gamma_dot|, omega) g_hat,
+"""Fines transport (S1, S2):
+    d omega/dt + u.grad omega + div(J_s) = div(D_omega grad omega),   J_s = phi omega v_s(|gamma_dot|, omega) g_hat,
 with v_s the named percolation law, g_hat = g/|g| (it rotates with gravity in tumblers), no
-percolation into air (the phi weight), J_s.n = 0 and no diffusive flux on walls (natural), and
-convective outflow omega u.n at an outlet. With the conservative form int omega is conserved exactly in
-a closed domain and changes only by the outlet flux in a silo."""
+percolation into air (the phi weight), J_s.n = 0 and no diffusive flux on walls (natural), free outflow
+at an outlet. The percolation flux is in conservative form (int omega is conserved exactly by it); the
+bulk transport is advective: omega is a fraction, and the conservative form div(u omega) concentrated it
+wherever the discrete div u < 0 (the compressible relieved air, weakly impermeable walls) until it left
+[0, 1]. The fines mass is then conserved up to the discrete divergence of u; summary.json reports it."""
 from __future__ import annotations
 
 import ufl
 
 from ..closures.percolation import percolation_velocity
+
+# |u| is regularised as sqrt(u.u + (SPEED_FLOOR U)^2), U the velocity scale, so u u/|u| is defined at rest.
+SPEED_FLOOR = 1e-6
 
 
 def residual(ctx, mix):
@@ -22,9 +27,13 @@ def residual(ctx, mix):
                                case.physics.gravity, seg.percolation)
     flux_s = mix.phi * omega * v_s * g_hat                                              # (S2)
     D = ctx.const(seg.diffusivity)
-    F = (ctx.ddt(omega, ctx.prev["omega"], ctx.older["omega"]) * s
-         - ufl.dot(u * omega + flux_s, ufl.grad(s))
-         + D * ufl.dot(ufl.grad(omega), ufl.grad(s))) * w * ctx.dx                       # (S1)
-    if ctx.has_boundary("outlet"):
-        F += omega * ufl.dot(u, ufl.FacetNormal(ctx.mesh)) * s * w * ctx.ds("outlet")
+    # Streamline-upwind diffusion c h (u u/|u| + v_s g g): along the two transport directions only, so
+    # the pattern is not smeared crosswind; it keeps omega bounded at cell Peclet numbers >> 1.
+    c_up = ctx.const(seg.upwind_factor)
+    speed = ufl.sqrt(ufl.dot(u, u) + ctx.const((SPEED_FLOOR * ctx.scales.velocity) ** 2))
+    D_upwind = c_up * ctx.h * (ufl.outer(u, u) / speed + mix.phi * v_s * ufl.outer(g_hat, g_hat))
+    diffusive_flux = D * ufl.grad(omega) + ufl.dot(D_upwind, ufl.grad(omega))
+    F = ((ctx.ddt(omega, ctx.prev["omega"], ctx.older["omega"]) + ufl.dot(u, ufl.grad(omega))) * s
+         - ufl.dot(flux_s, ufl.grad(s))
+         + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)
     return (ctx.scales.length / ctx.scales.velocity) * F
