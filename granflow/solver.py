@@ -125,13 +125,22 @@ class NonlinearSolver:
         try:
             self.snes.solve(None, self.x)
         except PETSc.Error:
+            self._reset_factorisation()
             return SolveResult(False, self.snes.getIterationNumber(), -99, float("nan"))
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
         fnorm = self.snes.getFunctionNorm()
         self._update(self.x)
         finite = bool(np.isfinite(self.x.norm()))
+        if reason <= 0 or not finite:
+            self._reset_factorisation()
         return SolveResult(reason > 0 and finite, its, reason, fnorm)
+
+    def _reset_factorisation(self) -> None:
+        """Drop the LU factors after a failure: PETSc keeps a failed factorisation's error flag, and
+        every retry (at any dt) then failed at once with DIVERGED_LINEAR_SOLVE after 0 iterations."""
+        self.snes.getKSP().getPC().reset()
+        self.snes.getKSP().setFromOptions()
 
     def residual_hotspot(self) -> Dict[str, object]:
         """Field and position of the largest residual entry at the current state (for failure messages)."""

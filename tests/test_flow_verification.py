@@ -172,3 +172,25 @@ def test_manufactured_flow_temperature():
               f"{['%.2f' % o for o in observed[field]]} (theory {order})")
     for field, order in theory.items():
         assert abs(observed[field][-1] - order) < 0.3, (field, observed[field])
+
+
+def test_solver_recovers_after_a_failed_factorisation():
+    """A failed LU factorisation must not poison the retry: PETSc keeps a failed factorisation's error,
+    and without a reset every later solve failed at once (DIVERGED_LINEAR_SOLVE after 0 iterations)."""
+    from petsc4py import PETSc
+
+    case = tumbler_case(physics={"temperature": False, "interface": False},
+                        operation={"rotation_speed": 0.0}, material=MATERIAL)
+    model = Model(case, rectangle_scene(8, 16, H, LENGTH))
+    model.initial_state()
+    model.ctx.ddt.set(1e-3, None, 1)
+    starving = {"mat_mumps_icntl_14": 0, "mat_mumps_icntl_23": 1}      # 1 MB for MUMPS: it must fail
+    solver = NonlinearSolver(model, case, starving)
+    first = solver.solve()
+    assert not first.converged and first.reason_name == "DIVERGED_LINEAR_SOLVE"
+    opts = PETSc.Options()
+    for key in starving:
+        opts[solver.snes.getOptionsPrefix() + key] = {"mat_mumps_icntl_14": 200, "mat_mumps_icntl_23": 0}[key]
+    model.w.x.array[:] = model.w_n.x.array
+    second = solver.solve()
+    assert second.converged, second
