@@ -4,10 +4,8 @@ scene:
   geometry:
     diameter: 0.2        # assumption (scenes.md): Fr = w^2 R/g = 9e-4 at 0.3 rad/s gives R = 0.1 m
     fill_fraction: 0.35  # thesis table 3.2
-  mesh:
+  mesh:                # uniform: in the tumbler frame the surface sweeps the whole section
     size: 0.006          # assumption: bulk size that keeps one revolution at minutes on 2 cores
-    surface_size: 0.004  # assumption: resolves the interface (eps_phi = h/2) at the initial surface
-    transition: 0.03     # assumption
 material:
   density: 1500.0        # thesis table 3.2
   diameter: 0.9e-3       # thesis table 3.2

@@ -6,7 +6,6 @@ scene:
     fill_fraction: 0.10    # thesis table 3.2
   mesh:
     size: 0.008            # assumption: a 10 % bed is ~40 mm deep; refine at the surface and wall
-    surface_size: 0.004    # assumption
     wall_size: 0.004       # assumption
     transition: 0.03       # assumption
 material:

@@ -7,10 +7,8 @@ scene:
     cone_half_angle: 45.0    # assumption (scenes.md): figure 3.2 dimensions lost
     opening: 0.025           # assumption (scenes.md)
     fill_fraction: 0.35      # thesis table 3.2
-  mesh:
+  mesh:                # uniform: in the tumbler frame the surface sweeps the whole section
     size: 0.006              # assumption: as the drum
-    surface_size: 0.004      # assumption
-    transition: 0.03         # assumption
 material:
   density: 1500.0            # thesis table 3.2
   diameter: 0.9e-3           # thesis table 3.2

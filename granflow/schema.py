@@ -220,8 +220,9 @@ RHEOLOGY: Dict[str, Param] = {
                         "least confining pressure of the dissipation; null = rho_g |g| d (one grain layer)",
                         gt=0, optional=True,
                         source="assumption: without it theta runs away where p -> 0 at the free surface"),
-    "theta_initial": F(0.3, "m^2/s^2", "initial (static) granular temperature theta_0", gt=0,
-                       source="assumption (model.md): static zones sit below 0.5"),
+    "theta_initial": F(1.2, "m^2/s^2", "initial granular temperature theta_0", gt=0,
+                       source="assumption: the flowing theta of model.md; from a cold bed (0.3) the eta_max cap "
+                              "holds production near zero and the drum did not yield in 4 s (measured)"),
 }
 
 PERCOLATION: Dict[str, Param] = {
