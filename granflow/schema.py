@@ -282,6 +282,8 @@ OPERATION: Dict[str, Param] = {
                       gt=0, optional=True),
     "beverloo_C": F(0.58, "-", "Beverloo coefficient C", gt=0, source="Nedderman (2005)"),
     "beverloo_k": F(1.5, "-", "Beverloo empty-annulus coefficient k", ge=0, source="Nedderman (2005)"),
+    "outlet_ramp": F(0.05, "s", "silos: the outlet speed rises linearly to its value over this time", ge=0,
+                     source="assumption: avoids an impulsive start; short against the discharge"),
     "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the initial mass discharged", gt=0,
                        le=1),
 }

@@ -65,6 +65,7 @@ class Context:
     unknown: set = field(default_factory=set)
     h: object = None            # mesh size (cell diameter)
     h_min: float = 0.0          # smallest cell size (for eps_phi defaults and CFL)
+    outlet_velocity: object = None   # silos: the plug-flow outlet velocity Function (set by set_time)
 
     @property
     def dx(self):

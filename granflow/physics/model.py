@@ -107,6 +107,13 @@ class Model:
             F += extra(ctx)
         self.F = F
         self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
+        if getattr(ctx, "outlet_velocity", None) is not None:
+            from .outlet import outlet_speed
+            speed = outlet_speed(case, scene.outline.axisymmetric)
+            ramp = case.operation.outlet_ramp
+            self.outlet_speed = speed
+            self.time_hooks.append(lambda t: flow.set_outlet_speed(
+                ctx.outlet_velocity, speed * (min(1.0, t / ramp) if ramp > 0 else 1.0)))
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
         self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
                            for f, i in self.index.items()}
