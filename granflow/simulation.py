@@ -71,6 +71,10 @@ class Run:
             with open(self.run_dir / "run.log", "a") as f:
                 f.write(f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
 
+    def fines_volume(self) -> float:
+        """Fines volume in the granular phase, int phase(phi) omega dV (phase the C1 indicator of phi)."""
+        return self.model.integral(self.model.mixture.phi * self.model.ctx.now["omega"])
+
     def granular_volume(self) -> float:
         if self.phi_volume is None:
             return self.model.integral(1.0)
@@ -96,9 +100,10 @@ class Run:
         return self.comm.allreduce(local, op=MPI.MAX)
 
     def inadmissible(self) -> Optional[str]:
-        """Why a converged Newton state is not physical (theta < 0, runaway speed), or None."""
-        if "theta" in self.model.index and self.field_range("theta")[0] < 0:
-            return "a negative granular temperature"
+        """Why a converged Newton state is not physical (theta < 0 or omega outside [0, 1] where granular,
+        a runaway speed), or None."""
+        if "theta" in self.model.index and self.field_range("theta", granular_only=True)[0] < 0:
+            return "a negative granular temperature"          # in the air theta decays to 0 and may dip below
         if "omega" in self.model.index:
             lo, hi = self.field_range("omega", granular_only=True)
             if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance:
@@ -122,6 +127,9 @@ class Run:
         if not self.prepared:
             m.initial_state()
         volume0 = self.granular_volume()
+        has_fines = "omega" in m.index
+        fines0 = self.fines_volume() if has_fines else None
+        omega_seen = [math.inf, -math.inf]
         t, step, history, dt_prev, next_output = 0.0, 0, 0, None, 0.0
         newton_total, rejected_total = 0, 0
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
@@ -191,6 +199,9 @@ class Run:
                 dts.append(dt)
                 its_list.append(result.iterations)
                 volume = self.granular_volume()
+                if has_fines:
+                    lo, hi = self.field_range("omega", granular_only=True)
+                    omega_seen = [min(omega_seen[0], lo), max(omega_seen[1], hi)]
                 th = self.field_range("theta")
                 steplog.add({"step": step, "t": t, "dt": dt, "newton_iterations": result.iterations,
                              "rejected_before": rejected_here, "max_speed": self.max_speed(),
@@ -231,6 +242,10 @@ class Run:
                                 "relative_error": (volume - volume0) / volume0},
             "air_viscosity": case.material.air_viscosity,
         }
+        if has_fines:
+            fines = self.fines_volume()
+            summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}
+            summary["omega_granular"] = {"min": omega_seen[0], "max": omega_seen[1]}
         write_summary(self.run_dir / "summary.json", rank, summary)
         if status != "completed":
             self.log(f"granflow: run failed: {message}. Last good state: {self.run_dir / 'checkpoint'}")

@@ -8,7 +8,6 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from .. import frames
-from ..closures import rheology
 from ..geometry.shapes import BOUNDARY_IDS
 
 
@@ -42,9 +41,7 @@ def residual(ctx, mix):
         # (phi >= phi_r) stay incompressible: relieved, a film at a wall lost its pressure, hence its
         # dissipation, and lubricated the bed into a runaway.
         zeta_a = ctx.const(case.material.air_bulk_viscosity)
-        phi_r = ctx.const(case.material.air_relief_fraction)
-        relief = 1 - rheology.phase_indicator(ctx.now["phi"] / phi_r)
-        F_mass -= relief / zeta_a * p * q * w * dx
+        F_mass -= mix.air_relief / zeta_a * p * q * w * dx
 
     s = ctx.scales
     return (1.0 / (s.density * s.gravity)) * F_momentum + (s.length / s.velocity) * F_mass

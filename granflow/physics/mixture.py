@@ -46,6 +46,12 @@ class Mixture:
         self.eta = rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)          # (P2)
         self.p_plus = rheology.positive_part(now["p"], self.p_floor) if "p" in now else None
         self.conductivity = self.k0 * self.rho_g * self.diameter ** 2                    # k' = k0 rho_g d^2
+        # Closed tumblers: the weight (1 in pure air, phi < phi_r; 0 where granular) of the air pressure
+        # relief (flow.py) and of the matching compression term of the fines transport (segregation.py).
+        self.air_relief = None
+        if case.is_tumbler and "phi" in now:
+            phi_r = c(mat.air_relief_fraction)
+            self.air_relief = 1 - rheology.phase_indicator(now["phi"] / phi_r)
 
     def stress(self, u, p):
         """sigma = -p I + 2 eta D(u) (tension positive)."""

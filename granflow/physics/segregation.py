@@ -1,11 +1,12 @@
-"""Fines transport (S1, S2):
-    d omega/dt + u.grad omega + div(J_s) = div(D_omega grad omega),   J_s = phi omega v_s(|gamma_dot|, omega) g_hat,
+"""Fines transport (S1, S2) in conservative form:
+    d omega/dt + div(u omega + J_s) - r omega div u = div(D_omega grad omega),
+    J_s = phi omega v_s(|gamma_dot|, omega) g_hat,
 with v_s the named percolation law, g_hat = g/|g| (it rotates with gravity in tumblers), no
-percolation into air (the phi weight), J_s.n = 0 and no diffusive flux on walls (natural), free outflow
-at an outlet. The percolation flux is in conservative form (int omega is conserved exactly by it); the
-bulk transport is advective: omega is a fraction, and the conservative form div(u omega) concentrated it
-wherever the discrete div u < 0 (the compressible relieved air, weakly impermeable walls) until it left
-[0, 1]. The fines mass is then conserved up to the discrete divergence of u; summary.json reports it."""
+percolation into air (the phi weight), J_s.n = 0 and no diffusive flux on walls (natural), convective
+outflow omega u.n at an outlet. r is the air pressure-relief weight (1 in pure air, 0 wherever there is
+granular material): the relieved air is compressible, and without the r term the conservative form
+concentrated the (meaningless) omega of the air without bound. Where granular, the form is exactly
+conservative: int omega changes only through the outlet and the pure-air region."""
 from __future__ import annotations
 
 import ufl
@@ -33,7 +34,10 @@ def residual(ctx, mix):
     speed = ufl.sqrt(ufl.dot(u, u) + ctx.const((SPEED_FLOOR * ctx.scales.velocity) ** 2))
     D_upwind = c_up * ctx.h * (ufl.outer(u, u) / speed + mix.phi * v_s * ufl.outer(g_hat, g_hat))
     diffusive_flux = D * ufl.grad(omega) + ufl.dot(D_upwind, ufl.grad(omega))
-    F = ((ctx.ddt(omega, ctx.prev["omega"], ctx.older["omega"]) + ufl.dot(u, ufl.grad(omega))) * s
-         - ufl.dot(flux_s, ufl.grad(s))
+    relief = mix.air_relief if mix.air_relief is not None else 0.0
+    F = ((ctx.ddt(omega, ctx.prev["omega"], ctx.older["omega"]) - relief * omega * ctx.ops.div(u)) * s
+         - ufl.dot(u * omega + flux_s, ufl.grad(s))
          + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)
+    if ctx.has_boundary("outlet"):
+        F += omega * ufl.dot(u, ufl.FacetNormal(ctx.mesh)) * s * w * ctx.ds("outlet")
     return (ctx.scales.length / ctx.scales.velocity) * F
