@@ -28,6 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default=None, help="run folder (default runs/<case name>/)")
     sp.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue from RUN_DIR's checkpoint")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
+    sp = sub.add_parser("report", help="tumbler measures of a finished run (tumbler.csv, profiles.csv, plots/)")
+    sp.add_argument("run_dir", help="run folder (with case.yaml and fields.h5)")
     sp = sub.add_parser("schema", help="print the case reference (Markdown) generated from the schema")
     sp.add_argument("--readme", default=None, metavar="README.md",
                     help="rewrite the case reference between the markers of this README instead")
@@ -39,6 +41,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         if args.command == "schema":
             return _schema(args.readme)
+        if args.command == "report":
+            return _report(Path(args.run_dir))
         case = load_case(args.case, args.overrides)
     except CaseError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)
@@ -71,10 +75,30 @@ def _schema(readme: Optional[str]) -> int:
 
 
 def _run(case, args) -> int:
+    from mpi4py import MPI
+
     from .simulation import Run
 
     run_dir = Path(args.resume or args.out or case.run_dir)
-    return Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
+    status = Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
+    if status == 0 and case.is_tumbler and MPI.COMM_WORLD.rank == 0:
+        _report(run_dir)
+    return status
+
+
+def _report(run_dir: Path) -> int:
+    from .postprocess.report import tumbler_report
+
+    if not (run_dir / "case.yaml").is_file() or not (run_dir / "fields.h5").is_file():
+        print(f"granflow: error: {run_dir}: not a run folder (needs case.yaml and fields.h5)", file=sys.stderr)
+        return 2
+    try:
+        summary = tumbler_report(run_dir)
+    except ValueError as exc:
+        print(f"granflow: report: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(summary, indent=2))
+    return 0
 
 
 def _mesh(case, out: Optional[str]) -> int:

@@ -95,3 +95,9 @@ def test_drum_yields_and_flows_down_slope(tmp_path):
     for prof in m["profiles"]:
         assert prof["surface_velocity"] > 0, prof["fraction"]                 # down-slope
         assert prof["active_depth"] is not None and 0 < prof["active_depth"] < prof["bed_depth"]
+    # the tumbler report, written at the end of the run
+    report = json.loads((out / "report.json").read_text())["averages"]
+    assert 0 < report["active_fraction"] < 1 and report["mixing_potential"] > 0
+    assert report["mean_speed"] > 0 and 0 < report["h_over_d_0.5L"] < 100
+    assert (out / "tumbler.csv").is_file() and (out / "profiles.csv").is_file()
+    assert (out / "plots" / "tumbler.png").is_file()

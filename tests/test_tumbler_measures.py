@@ -61,3 +61,29 @@ def test_measures_from_a_rotated_tumbler_frame(drum_mesh):
     lab = synthetic_lab_fields(lab_x)
     tumbler_fields = {"phi": lab["phi"], "u_lab": lab["u_lab"] @ R}   # vectors back in tumbler components
     check(surface_measures(x, cells, tumbler_fields, t=t, omega=omega))
+
+
+def segment_area(c, r=0.1):
+    """Area of the part of the circle of radius r beyond a line at signed distance c from its centre."""
+    return r * r * math.acos(c / r) - c * math.sqrt(r * r - c * c)
+
+
+def test_active_area_of_a_known_band(drum_mesh):
+    """The active region is the band 0 < depth < H0 (down-slope velocity): its area is the difference of
+    two circular segments; the granular area is the segment below the surface."""
+    from granflow.postprocess.tumbler import active_layer, main_surface, mixing_potential
+
+    x, cells = drum_mesh
+    fields = synthetic_lab_fields(x)
+    fields["theta"] = np.full(len(x), 1.5)
+    surface = main_surface(x, cells, fields["phi"])
+    layer = active_layer(x, cells, fields, surface)
+    normal = np.array([-math.sin(BETA), -math.cos(BETA)])
+    c0 = np.array([0.0, LEVEL]) @ normal
+    assert layer["granular_area"] == pytest.approx(segment_area(c0), rel=0.02)
+    assert layer["active_area"] == pytest.approx(segment_area(c0) - segment_area(c0 + H0), rel=0.03)
+    assert layer["mean_theta"] == pytest.approx(1.5)
+    assert 0 < layer["mean_speed"] < U
+    fraction = layer["active_area"] / layer["granular_area"]
+    assert mixing_potential(fraction, 1.5, layer["mean_speed"]) == pytest.approx(
+        fraction * math.sqrt(1.5) / layer["mean_speed"])

@@ -118,3 +118,45 @@ def profile_rows(measures: Dict[str, object]) -> List[Dict[str, float]]:
         for s, u in zip(prof["depth"], prof["u_parallel"]):
             rows.append({"t": measures["t"], "fraction": prof["fraction"], "depth": s, "u_parallel": u})
     return rows
+
+
+REGIMES = ((1e-3, "quasi-static"), (1e-1, "dense"), (float("inf"), "collisional"))    # thesis eq. 3.10
+
+
+def inertial_regime(I: float) -> str:
+    for bound, name in REGIMES:
+        if I < bound:
+            return name
+    return "collisional"
+
+
+def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface) -> Dict[str, float]:
+    """Active region: granular cells (phi > 1/2) whose lab velocity points down-slope (u_lab . t > 0).
+    Returns its area A_a, and the area-weighted mean theta, speed |u_lab| and inertial number in it.
+    x and u_lab in the lab frame."""
+    p = x[cells]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+    def mean_on_cells(v):
+        return v[cells].mean(axis=1)
+
+    phi = mean_on_cells(values["phi"])
+    u = values["u_lab"][cells].mean(axis=1)
+    active = (phi > 0.5) & (u @ surface.tangent > 0)
+    out = {"active_area": float(area[active].sum()), "granular_area": float(area[phi > 0.5].sum())}
+
+    def mean(v):
+        return float((area[active] * v[active]).sum() / area[active].sum()) if active.any() else float("nan")
+
+    out["mean_speed"] = mean(np.linalg.norm(u, axis=1))
+    if "theta" in values:
+        out["mean_theta"] = mean(mean_on_cells(values["theta"]))
+    if "inertial_number" in values:
+        out["mean_inertial_number"] = mean(mean_on_cells(values["inertial_number"]))
+    return out
+
+
+def mixing_potential(active_fraction: float, theta: float, speed: float) -> float:
+    """M_p = (A_a/A_0) theta^(1/2) / u_bar (thesis eq. 3.12)."""
+    return active_fraction * np.sqrt(theta) / speed if speed > 0 else float("nan")

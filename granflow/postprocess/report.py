@@ -1,0 +1,118 @@
+"""`granflow report RUN_DIR` for tumbler runs: the chapter-3 measures at every output time, read from the
+run folder (case.yaml, fields.h5), written as tumbler.csv, profiles.csv, report.json and plots/."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Dict, List
+
+import numpy as np
+
+from ..case import load_case
+from .fields import FieldSeries
+from .tumbler import (active_layer, chord_profile, inertial_regime, main_surface, mixing_potential,
+                      to_lab, active_depth)
+
+FRACTIONS = (0.2, 0.5, 0.8)
+
+
+def tumbler_report(run_dir: Path) -> Dict[str, object]:
+    run_dir = Path(run_dir)
+    case = load_case(run_dir / "case.yaml")
+    if not case.is_tumbler:
+        raise ValueError(f"{run_dir}: the tumbler report needs a tumbler run (family {case.scene.family})")
+    omega, d = case.operation.rotation_speed, case.material.diameter
+    series = FieldSeries(run_dir)
+    rows: List[Dict[str, float]] = []
+    profiles: List[Dict[str, float]] = []
+    area0 = None
+    for i, t in enumerate(series.times):
+        values = series.at(i)
+        xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, t, omega)
+        lab = dict(values, u_lab=vec["u_lab"])
+        surface = main_surface(xl, series.cells, values["phi"])
+        layer = active_layer(xl, series.cells, lab, surface)
+        if area0 is None:
+            area0 = layer["granular_area"]
+        row = {"t": t, "chord_length": surface.length, "angle_deg": surface.angle_deg,
+               "active_area": layer["active_area"], "active_fraction": layer["active_area"] / area0,
+               "mean_theta": layer.get("mean_theta", math.nan), "mean_speed": layer["mean_speed"],
+               "mean_inertial_number": layer.get("mean_inertial_number", math.nan)}
+        row["mixing_potential"] = mixing_potential(row["active_fraction"], row["mean_theta"], row["mean_speed"])
+        for f in FRACTIONS:
+            s, ux, depth = chord_profile(surface, xl, series.cells, lab["u_lab"], values["phi"], f)
+            h = active_depth(s, ux)
+            row[f"h_{f:g}L"] = h if h is not None else math.nan
+            row[f"h_over_d_{f:g}L"] = h / d if h is not None else math.nan
+            profiles += [{"t": t, "fraction": f, "depth": a, "u_parallel": b} for a, b in zip(s, ux)]
+        rows.append(row)
+    _write_csv(run_dir / "tumbler.csv", rows)
+    _write_csv(run_dir / "profiles.csv", profiles)
+    period = 2 * math.pi / abs(omega) if omega else math.inf
+    t_end = series.times[-1]
+    window = [r for r in rows if r["t"] >= t_end - 2 * period] or rows
+    averages = {k: float(np.nanmean([r[k] for r in window])) for k in rows[0] if k != "t"}
+    summary = {"case": case.name, "times": [series.times[0], t_end], "average_window": [window[0]["t"], t_end],
+               "revolutions_simulated": t_end / period, "averages": averages,
+               "inertial_regime": inertial_regime(averages["mean_inertial_number"])
+               if not math.isnan(averages["mean_inertial_number"]) else None}
+    (run_dir / "report.json").write_text(json.dumps(summary, indent=2))
+    _plots(run_dir, rows, profiles, series, omega)
+    return summary
+
+
+def _write_csv(path: Path, rows: List[Dict[str, float]]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _plots(run_dir: Path, rows, profiles, series, omega) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.tri as mtri
+
+    out = run_dir / "plots"
+    out.mkdir(exist_ok=True)
+    t = [r["t"] for r in rows]
+    fig, ax = plt.subplots(2, 2, figsize=(10, 7))
+    for a, key, label in zip(ax.flat, ("active_fraction", "mean_theta", "mixing_potential", "angle_deg"),
+                             ("A_a / A_0", "mean theta in A_a [m^2/s^2]", "M_p", "surface angle [deg]")):
+        a.plot(t, [r[key] for r in rows], "o-", ms=3)
+        a.set_xlabel("t [s]")
+        a.set_ylabel(label)
+    fig.tight_layout()
+    fig.savefig(out / "tumbler.png", dpi=90)
+    plt.close(fig)
+    last = rows[-1]["t"]
+    fig, ax = plt.subplots(figsize=(5, 5))
+    for f in FRACTIONS:
+        sel = [p for p in profiles if p["t"] == last and p["fraction"] == f]
+        ax.plot([p["u_parallel"] for p in sel], [-p["depth"] for p in sel], label=f"{f:g} L")
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("u_x' [m/s] (down-slope > 0)")
+    ax.set_ylabel("-depth below the surface [m]")
+    ax.legend()
+    ax.set_title(f"t = {last:.2f} s (thesis fig. 3.6)")
+    fig.tight_layout()
+    fig.savefig(out / f"profiles_{last:.2f}.png", dpi=90)
+    plt.close(fig)
+    values = series.at(len(series.times) - 1)
+    xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, last, omega)
+    tri = mtri.Triangulation(xl[:, 0], xl[:, 1], series.cells)
+    speed = np.linalg.norm(vec["u_lab"], axis=1) * (values["phi"] > 0.5)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    c = ax.tricontourf(tri, speed, 30)
+    plt.colorbar(c, ax=ax, label="|u_lab| [m/s] (granular)")
+    ax.tricontour(tri, values["phi"], [0.5], colors="w")
+    keep = np.where(values["phi"] > 0.5)[0][::5]
+    ax.quiver(xl[keep, 0], xl[keep, 1], vec["u_lab"][keep, 0], vec["u_lab"][keep, 1], color="w")
+    ax.set_aspect("equal")
+    ax.set_title(f"lab-frame velocity, t = {last:.2f} s (thesis fig. 3.4)")
+    fig.tight_layout()
+    fig.savefig(out / f"velocity_{last:.2f}.png", dpi=90)
+    plt.close(fig)
