@@ -102,8 +102,11 @@ class Run:
     def inadmissible(self) -> Optional[str]:
         """Why a converged Newton state is not physical (theta < 0 or omega outside [0, 1] where granular,
         a runaway speed), or None."""
-        if "theta" in self.model.index and self.field_range("theta", granular_only=True)[0] < 0:
-            return "a negative granular temperature"          # in the air theta decays to 0 and may dip below
+        # theta may dip slightly below 0 where it decays to 0 (air, static bed); below theta_min the
+        # viscosity no longer depends on it, so only a dip past -theta_min marks a broken state.
+        if "theta" in self.model.index and \
+                self.field_range("theta", granular_only=True)[0] < -self.case.physics.rheology.theta_min:
+            return "a negative granular temperature"
         if "omega" in self.model.index:
             lo, hi = self.field_range("omega", granular_only=True)
             if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance:
@@ -228,6 +231,7 @@ class Run:
         save_checkpoint()
         writer.close()
         steplog.close()
+        self.solver.close()
         self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {rejected_total} rejected)")
         summary = {
             "status": status, "message": message, "case": case.name, "time": t, "end_time": t_end,

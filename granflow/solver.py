@@ -64,6 +64,7 @@ class NonlinearSolver:
         merged.update(options or {})
         for key, value in merged.items():
             opts[prefix + key] = value
+        self._option_keys = [prefix + key for key in merged]
         self.snes.setFunction(self._residual, self.b)
         self.snes.setJacobian(self._jacobian, self.A)
         self.snes.setFromOptions()
@@ -81,6 +82,15 @@ class NonlinearSolver:
         self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
         self.options = merged
+
+    def close(self) -> None:
+        """Remove this solver's entries from PETSc's options database (it holds at most 512 options; a
+        process that builds many solvers, a sweep or a benchmark, filled it) and free the SNES."""
+        opts = PETSc.Options()
+        for key in self._option_keys:
+            opts.delValue(key)
+        self._option_keys = []
+        self.snes.destroy()
 
     def _converged(self, snes, it, norms):
         _, _, fnorm = norms

@@ -72,3 +72,11 @@ def test_rotated_gravity_settles_fines_towards_new_down(tmp_path):
     assert mean_x < 0.45 * H                                # fines shifted towards x = 0 (the new down)
     assert abs(mean_y - 0.5 * H) < 1e-6 * H                 # and not along the old gravity
     assert col.fines_mass_error() < 1e-10
+
+
+def test_many_runs_in_one_process(tmp_path):
+    """Each solver removes its PETSc options when its run ends: the options database holds at most 512
+    entries, and a sweep or benchmark building many solvers used to overflow it."""
+    for i in range(50):
+        col = ShearColumn(4, 0.3, 1e-4, t_end=0.01, dt=0.005, run_dir=tmp_path / f"r{i}")
+        assert col.run() == 0
