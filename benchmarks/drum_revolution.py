@@ -42,27 +42,36 @@ def main():
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.3, 1.2])
     ap.add_argument("--sizes", type=float, nargs="+", default=[0.01, 0.0075, 0.005])
     ap.add_argument("--set", dest="extra", action="append", default=[])
+    ap.add_argument("--table-only", action="store_true", help="only rebuild the table from existing runs")
     args = ap.parse_args()
+    if not args.table_only:
+        for speed in args.speeds:
+            for size in args.sizes:
+                run(speed, size, OUT / f"drum_w{speed:g}_h{size:g}", args.extra)
+    # the table covers every run folder present, so runs from separate invocations combine
     rows = []
-    for speed in args.speeds:
-        for size in args.sizes:
-            folder = OUT / f"drum_w{speed:g}_h{size:g}"
-            s = run(speed, size, folder, args.extra)
-            depth, angle = (None, None)
-            if s["status"] == "completed":
-                try:
-                    depth, angle = mid_chord_depth(folder, speed)
-                except ValueError:
-                    pass
-            row = {"omega": speed, "mesh_size": size, "cells": s["cells"], "dofs": s["dofs"],
-                   "status": s["status"], "simulated_time": s["time"], "wall_time": s["wall_time"],
-                   "steps": s["steps"], "rejected_steps": s["rejected_steps"],
-                   "newton_mean": s["newton_iterations_per_step"]["mean"],
-                   "newton_max": s["newton_iterations_per_step"]["max"],
-                   "mid_chord_active_depth": depth, "surface_angle_deg": angle}
-            rows.append(row)
-            print(row, flush=True)
-    for speed in args.speeds:
+    for folder in sorted(OUT.glob("drum_w*_h*")):
+        if not (folder / "summary.json").is_file():
+            continue
+        s = json.loads((folder / "summary.json").read_text())
+        speed = float(folder.name.split("_")[1][1:])
+        size = float(folder.name.split("_")[2][1:])
+        depth, angle = (None, None)
+        if s["status"] == "completed":
+            try:
+                depth, angle = mid_chord_depth(folder, speed)
+            except ValueError:
+                pass
+        row = {"omega": speed, "mesh_size": size, "cells": s["cells"], "dofs": s["dofs"],
+               "status": s["status"], "simulated_time": s["time"], "wall_time": s["wall_time"],
+               "steps": s["steps"], "rejected_steps": s["rejected_steps"],
+               "newton_mean": s["newton_iterations_per_step"]["mean"],
+               "newton_max": s["newton_iterations_per_step"]["max"],
+               "mid_chord_active_depth": depth, "surface_angle_deg": angle}
+        rows.append(row)
+        print(row, flush=True)
+    speeds = sorted({r["omega"] for r in rows})
+    for speed in speeds:
         sel = [r for r in rows if r["omega"] == speed]
         finest = min(sel, key=lambda r: r["mesh_size"])
         for r in sel:
@@ -79,8 +88,8 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
-    for speed in args.speeds:
-        sel = [r for r in rows if r["omega"] == speed]
+    for speed in speeds:
+        sel = sorted([r for r in rows if r["omega"] == speed], key=lambda r: r["cells"])
         ax.plot([r["cells"] for r in sel], [r["wall_time"] / 60 for r in sel], "o-", label=f"omega = {speed:g} rad/s")
     ax.set_xlabel("cells")
     ax.set_ylabel("wall time per revolution [min]")
