@@ -150,9 +150,6 @@ class Run:
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
         steplog = StepLog(self.run_dir / "steps.csv", rank, append=state is not None)
         m.w.x.array[:] = m.w_n.x.array
-        if state is None:
-            writer.write(t)
-            next_output = case.output.interval
         t_end = case.time.end_time
         h = m.ctx.h_min
         last_checkpoint = wallclock.time()
@@ -167,6 +164,9 @@ class Run:
                 "volume0": volume0})
 
         try:
+            if state is None:
+                writer.write(t)
+                next_output = case.output.interval
             while not finished(t, t_end):
                 speed = self.max_speed()
                 dt = ctl.propose(t, t_end, speed, h)

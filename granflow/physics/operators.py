@@ -26,6 +26,11 @@ class Operators:
     def volume_weight(self):
         return 2 * math.pi * self.x[0] if self.axisymmetric else 1.0
 
+    def hoop(self, u):
+        """u_r / r, with its limit du_r/dr on the axis (output nodes lie on r = 0; quadrature points never)."""
+        r = self.x[0]
+        return ufl.conditional(ufl.gt(r, 0.0), u[0] / r, u[0].dx(0))
+
     def strain(self, u):
         """D(u) = (grad u + grad u^T)/2; 3x3 with the hoop term u_r/r when axisymmetric."""
         d = ufl.sym(ufl.grad(u))
@@ -33,10 +38,10 @@ class Operators:
             return d
         return ufl.as_tensor([[d[0, 0], d[0, 1], 0.0],
                               [d[1, 0], d[1, 1], 0.0],
-                              [0.0, 0.0, u[0] / self.x[0]]])
+                              [0.0, 0.0, self.hoop(u)]])
 
     def div(self, u):
-        return ufl.div(u) + (u[0] / self.x[0] if self.axisymmetric else 0.0)
+        return ufl.div(u) + (self.hoop(u) if self.axisymmetric else 0.0)
 
     def identity(self):
         return ufl.Identity(3 if self.axisymmetric else 2)
