@@ -319,6 +319,9 @@ SOLVER: Dict[str, Any] = {
     "nitsche_penalty": F(20.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
+    "theta_floor": F(-0.5, "m^2/s^2", "a step whose theta falls below this where granular is rejected: the "
+                     "cold static bed drifts slightly below 0 (harmless: eta is at its cap below theta_min), a "
+                     "broken state runs to -1e5", lt=0, source="assumption: measured drift -0.05 at 1.2 rad/s"),
     "fraction_tolerance": F(0.05, "-", "a step whose omega leaves [-tol, 1 + tol] is rejected", gt=0),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),

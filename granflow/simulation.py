@@ -102,10 +102,10 @@ class Run:
     def inadmissible(self) -> Optional[str]:
         """Why a converged Newton state is not physical (theta < 0 or omega outside [0, 1] where granular,
         a runaway speed), or None."""
-        # theta may dip slightly below 0 where it decays to 0 (air, static bed); below theta_min the
-        # viscosity no longer depends on it, so only a dip past -theta_min marks a broken state.
+        # theta drifts slightly below 0 where it decays to 0 (air, cold static bed); below theta_min the
+        # viscosity no longer depends on it, so only a fall past solver.theta_floor marks a broken state.
         if "theta" in self.model.index and \
-                self.field_range("theta", granular_only=True)[0] < -self.case.physics.rheology.theta_min:
+                self.field_range("theta", granular_only=True)[0] < self.case.solver.theta_floor:
             return "a negative granular temperature"
         if "omega" in self.model.index:
             lo, hi = self.field_range("omega", granular_only=True)
