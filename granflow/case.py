@@ -280,7 +280,7 @@ def _cross_checks(case: Case, source: str) -> None:
     if not t.dt_min <= t.dt_initial <= t.dt_max:
         fail("time.dt_initial", f"must satisfy time.dt_min ({t.dt_min:g}) <= dt_initial <= time.dt_max "
              f"({t.dt_max:g})")
-    needs_segregation = {"omega", "mean_diameter"} & set(case.output.fields)
+    needs_segregation = {"omega", "fines", "mean_diameter"} & set(case.output.fields)
     if needs_segregation and not ph.segregation:
         fail("output.fields", f"{sorted(needs_segregation)} need physics.segregation: true")
     if "u_lab" in case.output.fields and not case.is_tumbler:
@@ -303,5 +303,5 @@ def available_fields(case: Case) -> List[str]:
     fields += ["theta"] if ph.temperature else []
     fields += ["phi"] if ph.interface else []
     fields += ["eta", "shear_rate", "inertial_number"]
-    fields += ["omega", "mean_diameter"] if ph.segregation else []
+    fields += ["omega", "fines", "mean_diameter"] if ph.segregation else []
     return fields

@@ -19,7 +19,7 @@ PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_
 CONCENTRATION_FACTORS = ("one_minus_omega", "critical_fraction")
 OUTLET_MODES = ("rate", "beverloo")
 FIELD_NAMES = ("u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number", "omega",
-               "mean_diameter")
+               "fines", "mean_diameter")
 
 
 @dataclass(frozen=True)
@@ -245,9 +245,12 @@ PERCOLATION: Dict[str, Param] = {
 SEGREGATION: Dict[str, Param] = {
     "omega0": F(0.2, "-", "initial uniform fines mass fraction", ge=0, le=1),
     "diffusivity": F(0.0, "m^2/s", "isotropic diffusion D_omega (thesis: no physical meaning; measured)", ge=0),
-    "upwind_factor": F(1.0, "-", "streamline-upwind diffusion c h (u u/|u| + v_s g g) along the transport "
+    "upwind_factor": F(0.5, "-", "streamline-upwind diffusion c h (u u/|u| + v_s g g) along the transport "
                        "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
-                       source="benchmarks/segregation_shocks: c = 1 keeps omega in [0, 1] at shocks"),
+                       source="benchmarks/segregation_shocks: 0.5 at Courant <= 1 is the smallest bounded "
+                              "error per second (0.25 overshoots, 1 doubles the error)"),
+    "phase_floor": F(1e-3, "-", "omega = c phi/(phi^2 + floor^2) from the fines volume fraction c where phi -> 0",
+                     gt=0),
     "percolation": PERCOLATION,
 }
 

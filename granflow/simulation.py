@@ -22,6 +22,7 @@ from .output import checkpoint
 from .output.fields import FieldWriter
 from .output.summary import StepLog, write_summary
 from .physics.model import Model
+from .physics.segregation import omega_expression
 from .solver import NonlinearSolver
 from .timestepping import StepController, StepFailure, bdf_order, finished
 
@@ -30,7 +31,8 @@ def output_expressions(model, names):
     """UFL expressions of the requested output fields at the state the model holds."""
     ctx, mix, case = model.ctx, model.mixture, model.case
     make = {"u": lambda: ctx.now["u"], "p": lambda: ctx.now["p"], "theta": lambda: ctx.now["theta"],
-            "phi": lambda: ctx.now["phi"], "omega": lambda: ctx.now["omega"], "eta": lambda: mix.eta,
+            "phi": lambda: ctx.now["phi"], "omega": lambda: omega_expression(ctx),
+            "fines": lambda: ctx.now["fines"], "eta": lambda: mix.eta,
             "shear_rate": lambda: mix.shear, "inertial_number": mix.inertial_number,
             "mean_diameter": lambda: mix.diameter,
             "u_lab": lambda: frames.lab_velocity(
@@ -72,8 +74,19 @@ class Run:
                 f.write(f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
 
     def fines_volume(self) -> float:
-        """Fines volume in the granular phase, int phase(phi) omega dV (phase the C1 indicator of phi)."""
-        return self.model.integral(self.model.mixture.phi * self.model.ctx.now["omega"])
+        """Fines volume int c dV (c = phi omega, the transported fines volume fraction)."""
+        return self.model.integral(self.model.ctx.now["fines"])
+
+    def omega_range(self):
+        """(min, max) of omega = c/phi where granular (phi >= 1/2), over ranks."""
+        m = self.model
+        c = m.w.x.array[m.dofs("fines")]
+        if "phi" in m.index:
+            phi = m.w.x.array[m.dofs("phi")]
+            c = c[phi >= 0.5] / phi[phi >= 0.5]
+        lo = self.comm.allreduce(float(c.min()) if c.size else math.inf, op=MPI.MIN)
+        hi = self.comm.allreduce(float(c.max()) if c.size else -math.inf, op=MPI.MAX)
+        return lo, hi
 
     def granular_volume(self) -> float:
         if self.phi_volume is None:
@@ -81,8 +94,7 @@ class Run:
         return self.model.integral(self.phi_volume)
 
     def field_range(self, field: str, granular_only: bool = False):
-        """(min, max) of a P1 field of the current state; granular_only: where phi >= 1/2 (omega has no
-        meaning in air)."""
+        """(min, max) of a P1 field of the current state; granular_only: where phi >= 1/2."""
         if field not in self.model.index:
             return (math.nan, math.nan)
         a = self.model.w.x.array[self.model.dofs(field)]
@@ -107,8 +119,8 @@ class Run:
         if "theta" in self.model.index and \
                 self.field_range("theta", granular_only=True)[0] < self.case.solver.theta_floor:
             return "a negative granular temperature"
-        if "omega" in self.model.index:
-            lo, hi = self.field_range("omega", granular_only=True)
+        if "fines" in self.model.index:
+            lo, hi = self.omega_range()
             if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance:
                 return f"a fines fraction outside [0, 1] ({lo:.3g} to {hi:.3g})"
         if "u" in self.model.index and "p" in self.model.index:
@@ -130,7 +142,7 @@ class Run:
         if not self.prepared:
             m.initial_state()
         volume0 = self.granular_volume()
-        has_fines = "omega" in m.index
+        has_fines = "fines" in m.index
         fines0 = self.fines_volume() if has_fines else None
         omega_seen = [math.inf, -math.inf]
         t, step, history, dt_prev, next_output = 0.0, 0, 0, None, 0.0
@@ -203,7 +215,7 @@ class Run:
                 its_list.append(result.iterations)
                 volume = self.granular_volume()
                 if has_fines:
-                    lo, hi = self.field_range("omega", granular_only=True)
+                    lo, hi = self.omega_range()
                     omega_seen = [min(omega_seen[0], lo), max(omega_seen[1], hi)]
                 th = self.field_range("theta")
                 steplog.add({"step": step, "t": t, "dt": dt, "newton_iterations": result.iterations,

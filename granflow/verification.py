@@ -57,7 +57,7 @@ class ShearColumn:
             operation={"rotation_speed": 0.0},
             time={"end_time": t_end, "dt_initial": dt, "dt_min": dt if fixed_dt else dt * 1e-3,
                   "dt_max": dt if fixed_dt else t_end / 4, "growth": 1.5},
-            output={"fields": ["omega"], "interval": t_end, "checkpoint_steps": 10 ** 6},
+            output={"fields": ["fines"], "interval": t_end, "checkpoint_steps": 10 ** 6},
             solver={"predictor": False, "atol": atol})
         # the "right" diagonal gives an O(h) side-wall error on a 2-cell strip; "crossed" does not
         scene = rectangle_scene(nx, ny, width, self.H, diagonal=diagonal)
@@ -70,19 +70,20 @@ class ShearColumn:
         if gravity is not None:
             self.model.time_hooks.append(lambda t: self.model.gravity.value.__setitem__(slice(None), gravity))
         for state in (self.model.w_n, self.model.w_nm1, self.model.w):
-            self.model.assign("omega", lambda x: np.full(x.shape[1], omega0), state)
+            self.model.assign("fines", lambda x: np.full(x.shape[1], omega0), state)
         self.case, self.run_dir, self.omega0, self.t_end = case, Path(run_dir), omega0, t_end
-        self.mass0 = self.model.integral(self.model.ctx.now["omega"])
+        self.mass0 = self.model.integral(self.model.ctx.now["fines"])
 
     def run(self) -> int:
         from .simulation import Run
         return Run(self.case, self.run_dir, quiet=True, model=self.model).execute()
 
     def omega(self):
-        return self.model.extract("omega", self.model.w_n)
+        """omega = c (no interface in the column: phi = 1)."""
+        return self.model.extract("fines", self.model.w_n)
 
     def fines_mass_error(self) -> float:
-        return abs(self.model.integral(self.model.ctx.now["omega"]) - self.mass0) / self.mass0
+        return abs(self.model.integral(self.model.ctx.now["fines"]) - self.mass0) / self.mass0
 
     def two_shock_l1(self) -> float:
         """L1 error (per unit width) against the two-shock solution at t_end."""

@@ -13,7 +13,7 @@ from dolfinx import fem
 from dolfinx.io import XDMFFile
 
 UNITS = {"u": "m/s", "u_lab": "m/s", "p": "Pa", "theta": "m^2/s^2", "phi": "-", "eta": "Pa s",
-         "shear_rate": "1/s", "inertial_number": "-", "omega": "-", "mean_diameter": "m"}
+         "shear_rate": "1/s", "inertial_number": "-", "omega": "-", "fines": "-", "mean_diameter": "m"}
 
 
 class FieldWriter:

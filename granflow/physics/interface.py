@@ -20,20 +20,24 @@ def reinit_speed(ctx) -> float:
     return gamma if gamma is not None else ctx.scales.flow_velocity
 
 
-def residual(ctx, mix):
-    ops = ctx.ops
-    phi, s = ctx.now["phi"], ctx.tests["phi"]
-    phi_n = ctx.prev["phi"]
-    u = ctx.now["u"]
-    w = ops.weight
+def reinitialisation_flux(ctx):
+    """F_phi = -gamma_r (eps grad phi - phi (1 - phi) n), n from the last accepted step: L1 reads
+    dphi/dt + div(u phi + F_phi) = 0."""
+    phi = ctx.now["phi"]
     eps = ctx.const(thickness(ctx))
     gamma = ctx.const(reinit_speed(ctx))
     delta = ctx.const(ctx.case.physics.interface_params.normal_regularisation)
-    grad_n = ufl.grad(phi_n)
+    grad_n = ufl.grad(ctx.prev["phi"])
     normal = grad_n / ufl.sqrt(ufl.dot(grad_n, grad_n) + (delta / eps) ** 2)
-    F = (ctx.ddt(phi, phi_n, ctx.older["phi"]) * s
-         - phi * ufl.dot(u, ufl.grad(s))
-         + gamma * ufl.dot(eps * ufl.grad(phi) - phi * (1 - phi) * normal, ufl.grad(s))) * w * ctx.dx  # (L1)
+    return -gamma * (eps * ufl.grad(phi) - phi * (1 - phi) * normal)
+
+
+def residual(ctx, mix):
+    phi, s = ctx.now["phi"], ctx.tests["phi"]
+    u = ctx.now["u"]
+    w = ctx.ops.weight
+    F = (ctx.ddt(phi, ctx.prev["phi"], ctx.older["phi"]) * s
+         - ufl.dot(u * phi + reinitialisation_flux(ctx), ufl.grad(s))) * w * ctx.dx           # (L1)
     nf = ufl.FacetNormal(ctx.mesh)
     if ctx.has_boundary("outlet"):
         F += phi * ufl.dot(u, nf) * s * w * ctx.ds("outlet")

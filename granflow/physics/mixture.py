@@ -26,8 +26,9 @@ class Mixture:
 
         now = ctx.now
         self.phi = rheology.phase_indicator(now["phi"]) if "phi" in now else 1.0
-        if "omega" in now and mat.mixture_diameter:
-            omega = rheology.clamp01(now["omega"])
+        if "fines" in now and mat.mixture_diameter:
+            from .segregation import omega_expression
+            omega = rheology.clamp01(omega_expression(ctx))
             self.diameter = omega * c(mat.fine_diameter) + (1 - omega) * c(mat.coarse_diameter)
         else:
             self.diameter = c(mat.diameter)
@@ -46,8 +47,8 @@ class Mixture:
         self.eta = rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)          # (P2)
         self.p_plus = rheology.positive_part(now["p"], self.p_floor) if "p" in now else None
         self.conductivity = self.k0 * self.rho_g * self.diameter ** 2                    # k' = k0 rho_g d^2
-        # Closed tumblers: the weight (1 in pure air, phi < phi_r; 0 where granular) of the air pressure
-        # relief (flow.py) and of the matching compression term of the fines transport (segregation.py).
+        # Closed tumblers: the weight of the air pressure relief (flow.py): 1 in pure air (phi < phi_r),
+        # 0 where there is granular material.
         self.air_relief = None
         if case.is_tumbler and "phi" in now:
             phi_r = c(mat.air_relief_fraction)

@@ -1,7 +1,7 @@
 """Join the active physics blocks into one mixed space, one residual, one Jacobian.
 
 Fields: u (P2 vector) and p (P1) for `flow`, theta (P1) for `temperature`, phi (P1) for `interface`,
-omega (P1) for `segregation`. A field that is not solved for is either imposed (a given UFL expression
+c = phi omega, the fines volume fraction (P1), for `segregation` (omega = c/phi is derived). A field that is not solved for is either imposed (a given UFL expression
 or Function, used by verification tests) or absent (phi = 1, theta = theta_initial)."""
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from .mixture import Mixture
 from .operators import Operators
 
 BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "interface": ["phi"],
-                "segregation": ["omega"]}
+                "segregation": ["fines"]}
 
 
 def active_blocks(case) -> List[str]:
@@ -155,8 +155,13 @@ class Model:
             "p": lambda x: rho * g * np.maximum(level - x[1], 0.0),
             "theta": lambda x: np.full(x.shape[1], case.physics.rheology.theta_initial),
             "phi": interface.initial_profile(level, interface.thickness(self.ctx)),
-            "omega": lambda x: np.full(x.shape[1], case.physics.segregation_params.omega0),
         }
+        omega0 = case.physics.segregation_params.omega0
+        if "phi" in self.fields:
+            phi0 = values["phi"]
+            values["fines"] = lambda x: omega0 * phi0(x)          # c = phi omega0: no fines in the air
+        else:
+            values["fines"] = lambda x: np.full(x.shape[1], omega0)
         for f in self.fields:
             self.assign(f, values[f], self.w_n)
         self.w_n.x.scatter_forward()
