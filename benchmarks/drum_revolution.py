@@ -7,15 +7,15 @@ active depth at the end against the finest mesh. Writes results/drum_revolution.
     .venv/bin/python benchmarks/drum_revolution.py [--speeds 0.3 1.2] [--sizes 0.01 0.0075 0.005]
 """
 import argparse
-import csv
 import json
 import math
 import subprocess
 import sys
 from pathlib import Path
 
+from _results import OUT, write_table
+
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
 
 
 def run(speed, size, folder, extra):
@@ -78,12 +78,7 @@ def main():
             ok = r["mid_chord_active_depth"] is not None and finest["mid_chord_active_depth"] is not None
             r["depth_difference_to_finest"] = (abs(r["mid_chord_active_depth"] - finest["mid_chord_active_depth"])
                                                if ok else None)
-    OUT.mkdir(exist_ok=True)
-    with open(OUT / "drum_revolution.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    (OUT / "drum_revolution.json").write_text(json.dumps(rows, indent=2))
+    write_table("drum_revolution", rows)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -5,15 +5,15 @@ and the wall time, against the baseline. Writes results/regularisation.{csv,json
     .venv/bin/python benchmarks/regularisation.py [--size 0.012]
 """
 import argparse
-import csv
 import json
 import math
 import subprocess
 import sys
 from pathlib import Path
 
+from _results import OUT, write_table
+
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
 
 VARIANTS = {
     "baseline": [],
@@ -60,12 +60,7 @@ def main():
         for m in MEASURES:
             ok = r[m] is not None and base[m] not in (None, 0)
             r[f"{m}_change"] = (r[m] - base[m]) / abs(base[m]) if ok else None
-    OUT.mkdir(exist_ok=True)
-    with open(OUT / "regularisation.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    (OUT / "regularisation.json").write_text(json.dumps(rows, indent=2))
+    write_table("regularisation", rows)
 
 
 if __name__ == "__main__":

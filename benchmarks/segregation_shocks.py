@@ -7,15 +7,14 @@ steps, L1 error against the exact two-shock solution at t = H/(2S), over/undersh
     .venv/bin/python benchmarks/segregation_shocks.py [--quick]
 """
 import argparse
-import csv
 import json
 import tempfile
 import time
 from pathlib import Path
 
-from granflow.verification import ShearColumn
+from _results import OUT, write_table
 
-OUT = Path(__file__).parent / "results"
+from granflow.verification import ShearColumn
 
 
 def main():
@@ -47,15 +46,9 @@ def main():
                 rows.append(row)
                 print(" ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()),
                       flush=True)
-    OUT.mkdir(exist_ok=True)
-    with open(OUT / "segregation_shocks.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
     bounded = [r for r in rows if r["overshoot"] < 1e-3 and r["undershoot"] < 1e-3]
     best = min(bounded, key=lambda r: r["l1_error"] * r["wall_time"]) if bounded else None
-    (OUT / "segregation_shocks.json").write_text(json.dumps({"rows": rows, "best_error_times_time": best},
-                                                            indent=2))
+    write_table("segregation_shocks", rows, {"best_error_times_time": best})
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

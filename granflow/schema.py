@@ -249,8 +249,9 @@ SEGREGATION: Dict[str, Param] = {
                        "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
                        source="benchmarks/segregation_shocks: 0.5 at Courant <= 1 is the smallest bounded "
                               "error per second (0.25 overshoots, 1 doubles the error)"),
-    "phase_floor": F(1e-3, "-", "omega = c phi/(phi^2 + floor^2) from the fines volume fraction c where phi -> 0",
-                     gt=0),
+    "phase_floor": F(0.05, "-", "omega = c/sqrt(phi^2 + floor^2), clamped to [0, 1], from the fines volume "
+                     "fraction c (0.1 % low where granular)", gt=0,
+                     source="assumption: 1e-3 let noise in the air's c blow up (measured)"),
     "percolation": PERCOLATION,
 }
 

@@ -1,5 +1,5 @@
 """Fines transport (S1, S2), solved for the fines volume fraction c = phi omega in conservative form:
-    dc/dt + div(u c + omega F_phi + J_s) = div(D_omega grad c),
+    dc/dt + div(u c + omega F_phi + J_s) = div(D_omega phi grad omega),
     J_s = phase(phi) omega v_s(|gamma_dot|, omega) g_hat,      omega = c / phi,
 where F_phi = -gamma_r (eps grad phi - phi (1 - phi) n) is the level set's own reinitialisation flux
 (L1), so the fines move with the granular phase wherever phi does; v_s is the named percolation law,
@@ -21,8 +21,9 @@ SPEED_FLOOR = 1e-6
 
 
 def fines_fraction(c, phi, floor):
-    """omega = c/phi, regularised as c phi/(phi^2 + floor^2) where phi -> 0 (omega means nothing in air)."""
-    return c * phi / (phi * phi + floor * floor)
+    """omega = c/phi, regularised as c/sqrt(phi^2 + floor^2) and clamped to [0, 1]: in the air (phi -> 0)
+    omega means nothing, and an unbounded c/phi turned noise in c into fluxes that blew c up."""
+    return rheology.clamp01(c / ufl.sqrt(phi * phi + floor * floor))
 
 
 def omega_expression(ctx):
@@ -52,7 +53,10 @@ def residual(ctx, mix):
     c_up = ctx.const(seg.upwind_factor)
     speed = ufl.sqrt(ufl.dot(u, u) + ctx.const((SPEED_FLOOR * ctx.scales.velocity) ** 2))
     D_upwind = c_up * ctx.h * (ufl.outer(u, u) / speed + mix.phi * v_s * ufl.outer(g_hat, g_hat))
-    diffusive_flux = D * ufl.grad(c) + ufl.dot(D_upwind, ufl.grad(c))
+    # Diffusion of the fraction, phi grad omega = grad c - omega grad phi: none across an interface at
+    # uniform omega (a flux on grad c bled fines into the air and bent omega in the interface).
+    grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.now["phi"]) if "phi" in ctx.now else ufl.grad(c)
+    diffusive_flux = D * grad_omega_phi + ufl.dot(D_upwind, grad_omega_phi)
     F = (ctx.ddt(c, ctx.prev["fines"], ctx.older["fines"]) * s
          - ufl.dot(flux, ufl.grad(s))
          + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)

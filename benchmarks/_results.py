@@ -1,0 +1,17 @@
+"""Shared by the benchmarks: where results go and how a table is written (CSV + JSON)."""
+import csv
+import json
+from pathlib import Path
+
+OUT = Path(__file__).resolve().parent / "results"
+
+
+def write_table(name: str, rows, extra=None) -> None:
+    """results/<name>.csv with the rows, results/<name>.json with the rows (and `extra` entries)."""
+    OUT.mkdir(exist_ok=True)
+    with open(OUT / f"{name}.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    payload = rows if extra is None else dict(extra, rows=rows)
+    (OUT / f"{name}.json").write_text(json.dumps(payload, indent=2))
