@@ -78,12 +78,13 @@ class Run:
         return self.model.integral(self.model.ctx.now["fines"])
 
     def omega_range(self):
-        """(min, max) of omega = c/phi where granular (phi >= 1/2), over ranks."""
+        """(min, max) of omega = c/phi well inside the granular material (phi >= 0.9: in the interface a
+        small undershoot of c is a large one of c/phi), over ranks."""
         m = self.model
         c = m.w.x.array[m.dofs("fines")]
         if "phi" in m.index:
             phi = m.w.x.array[m.dofs("phi")]
-            c = c[phi >= 0.5] / phi[phi >= 0.5]
+            c = c[phi >= 0.9] / phi[phi >= 0.9]
         lo = self.comm.allreduce(float(c.min()) if c.size else math.inf, op=MPI.MIN)
         hi = self.comm.allreduce(float(c.max()) if c.size else -math.inf, op=MPI.MAX)
         return lo, hi
@@ -121,8 +122,10 @@ class Run:
             return "a negative granular temperature"
         if "fines" in self.model.index:
             lo, hi = self.omega_range()
-            if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance:
-                return f"a fines fraction outside [0, 1] ({lo:.3g} to {hi:.3g})"
+            c_lo, c_hi = self.field_range("fines")
+            if min(lo, c_lo) < -self.omega_tolerance or max(hi, c_hi) > 1 + self.omega_tolerance:
+                return (f"a fines fraction outside [0, 1] (omega {lo:.3g} to {hi:.3g} in the bed, "
+                        f"c {c_lo:.3g} to {c_hi:.3g})")
         if "u" in self.model.index and "p" in self.model.index:
             speed = self.max_speed()
             if not speed <= self.speed_limit:

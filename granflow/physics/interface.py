@@ -20,16 +20,18 @@ def reinit_speed(ctx) -> float:
     return gamma if gamma is not None else ctx.scales.flow_velocity
 
 
-def reinitialisation_flux(ctx):
-    """F_phi = -gamma_r (eps grad phi - phi (1 - phi) n), n from the last accepted step: L1 reads
-    dphi/dt + div(u phi + F_phi) = 0."""
+def reinitialisation_flux(ctx, q=None):
+    """F(q) = -gamma_r (eps grad q - q (1 - phi) n), n from the last accepted step. For q = phi it is L1's
+    flux, dphi/dt + div(u phi + F(phi)) = 0; for the fines volume fraction q = c = omega phi it equals
+    omega F(phi) at uniform omega, so the fines follow the interface, and it is linear in c."""
     phi = ctx.now["phi"]
+    q = phi if q is None else q
     eps = ctx.const(thickness(ctx))
     gamma = ctx.const(reinit_speed(ctx))
     delta = ctx.const(ctx.case.physics.interface_params.normal_regularisation)
     grad_n = ufl.grad(ctx.prev["phi"])
     normal = grad_n / ufl.sqrt(ufl.dot(grad_n, grad_n) + (delta / eps) ** 2)
-    return -gamma * (eps * ufl.grad(phi) - phi * (1 - phi) * normal)
+    return -gamma * (eps * ufl.grad(q) - q * (1 - phi) * normal)
 
 
 def residual(ctx, mix):

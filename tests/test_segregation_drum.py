@@ -1,0 +1,32 @@
+"""End to end (issue 4): the drum with segregation, d_c/d_f = 2, omega0 = 0.2, one revolution at
+0.3 rad/s on a coarse mesh. The fines volume is conserved, omega stays in [0, 1] in the bed, the layer
+below the free surface loses fines and the core of the bed gains them (the radial core)."""
+import json
+import math
+
+import numpy as np
+
+from granflow.postprocess.fields import FieldSeries
+from granflow.postprocess.segregation import radial_core
+
+from conftest import CASES, run_cli
+
+OMEGA0 = 0.2
+
+
+def test_drum_develops_a_radial_core(tmp_path):
+    out = tmp_path / "drum_seg"
+    run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet",
+             "--set", f"time.end_time={2 * math.pi / 0.3}", "--set", "scene.mesh.size=0.01",
+             "--set", "physics.segregation=true", "--set", "material.fine_diameter=0.45e-3",
+             "--set", "material.coarse_diameter=0.9e-3", "--set", f"physics.segregation_params.omega0={OMEGA0}",
+             "--set", "output.interval=1.0"], cwd=tmp_path)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    assert abs(summary["fines_volume"]["relative_error"]) < 1e-10
+    assert 0.0 <= summary["omega_granular"]["min"] and summary["omega_granular"]["max"] <= 1.0
+    series = FieldSeries(out)
+    m = radial_core(series.x, series.cells, series.at(len(series.times) - 1), series.times[-1], 0.3)
+    print(m)
+    assert np.isfinite(m["core_omega"]) and np.isfinite(m["surface_omega"])
+    assert m["core_omega"] > OMEGA0 > m["surface_omega"]
