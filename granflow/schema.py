@@ -286,6 +286,10 @@ OPERATION: Dict[str, Param] = {
                       gt=0, optional=True),
     "beverloo_C": F(0.58, "-", "Beverloo coefficient C", gt=0, source="Nedderman (2005)"),
     "beverloo_k": F(1.5, "-", "Beverloo empty-annulus coefficient k", ge=0, source="Nedderman (2005)"),
+    "outlet_profile_exponent": F(8.0, "-", "silos: outlet velocity U0 (1 - (r/a)^k), the plug flow of model.md "
+                                 "smoothed to zero at the outlet edge, normalised to the discharge rate; a "
+                                 "pure plug's jump at the outlet-wall corner piled phi up to 1.9 there", gt=0,
+                                 source="assumption: measured with k = infinity (plug)"),
     "outlet_ramp": F(0.05, "s", "silos: the outlet speed rises linearly to its value over this time", ge=0,
                      source="assumption: avoids an impulsive start; short against the discharge"),
     "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the initial mass discharged", gt=0,

@@ -20,6 +20,8 @@ from . import frames
 from .geometry import build_mesh
 from .output import checkpoint
 from .output.fields import FieldWriter
+from .output.outlet_log import OutletLog
+from .physics.outlet import planar_depth
 from .output.summary import StepLog, write_summary
 from .physics.model import Model
 from .physics.segregation import omega_expression
@@ -161,6 +163,17 @@ class Run:
             self.log(f"resumed from {self.run_dir / 'checkpoint'} at t = {t:g} s, step {step}")
         elif resume:
             self.log(f"no checkpoint in {self.run_dir}: starting from t = 0")
+        outlet = None
+        if case.is_silo and "phi" in m.index:
+            # real volumes: 2 pi r in axisymmetric runs (in the integrals), the planar depth otherwise
+            depth = 1.0 if self.scene.outline.axisymmetric else planar_depth(case)
+            outlet = OutletLog(self.run_dir, rank, case.material.density, depth * volume0,
+                               case.output.sample_volume, case.output.samples,
+                               case.physics.segregation_params.omega0 if has_fines else None,
+                               append=state is not None)
+            if state is not None and "outlet" in state:
+                outlet.restore(state["outlet"])
+            fines_inside0 = depth * fines0 if has_fines else None
         writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{step}.xdmf"),
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
         steplog = StepLog(self.run_dir / "steps.csv", rank, append=state is not None)
@@ -173,10 +186,11 @@ class Run:
         volume = volume0
 
         def save_checkpoint():
-            checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {
+            extra = {"outlet": outlet.state()} if outlet is not None else {}
+            checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, dict({
                 "t": t, "step": step, "history": history, "dt_prev": dt_prev, "dt": ctl.dt,
                 "next_output": next_output, "newton_total": newton_total, "rejected": rejected_total,
-                "volume0": volume0})
+                "volume0": volume0}, **extra))
 
         try:
             if state is None:
@@ -225,7 +239,14 @@ class Run:
                              "rejected_before": rejected_here, "max_speed": self.max_speed(),
                              "theta_min": th[0], "theta_max": th[1], "granular_volume": volume,
                              "wall_time": wallclock.time() - self.wall0})
-                if t >= next_output * (1 - 1e-9) or finished(t, t_end):
+                discharged_enough = False
+                if outlet is not None:
+                    phi_now = m.ctx.now["phi"]
+                    outlet.add(t, dt, depth * m.outlet_flux(phi_now),
+                               depth * m.outlet_flux(m.ctx.now["fines"]) if has_fines else float("nan"),
+                               depth * volume, depth * self.fines_volume() if has_fines else float("nan"))
+                    discharged_enough = outlet.fraction_discharged >= case.operation.stop_fraction
+                if t >= next_output * (1 - 1e-9) or finished(t, t_end) or discharged_enough:
                     writer.write(t)
                     while next_output <= t * (1 + 1e-9):
                         next_output += case.output.interval
@@ -234,6 +255,10 @@ class Run:
                     save_checkpoint()
                     last_checkpoint = wallclock.time()
                 self._progress(t, t_end, dt, result.iterations, step)
+                if discharged_enough:
+                    message = (f"discharged {outlet.fraction_discharged:.3f} of the initial granular volume "
+                               f"(operation.stop_fraction = {case.operation.stop_fraction:g})")
+                    break
         except StepFailure as exc:
             status = "failed"
             hot = self.solver.residual_hotspot() if failure else {}
@@ -261,6 +286,22 @@ class Run:
                                 "relative_error": (volume - volume0) / volume0},
             "air_viscosity": case.material.air_viscosity,
         }
+        if outlet is not None:
+            outlet.close()
+            d = depth
+            inside, out_v = d * volume, outlet.discharged_volume
+            summary["granular_balance"] = {"initial_mass": case.material.density * d * volume0,
+                                           "inside_mass": case.material.density * inside,
+                                           "discharged_mass": case.material.density * out_v,
+                                           "relative_error": (inside + out_v - d * volume0) / (d * volume0)}
+            summary["fraction_discharged"] = outlet.fraction_discharged
+            if has_fines:
+                f_in, f_out = d * self.fines_volume(), outlet.discharged_fines
+                summary["fines_balance"] = {"initial_mass": case.material.density * fines_inside0,
+                                            "inside_mass": case.material.density * f_in,
+                                            "discharged_mass": case.material.density * f_out,
+                                            "relative_error": (f_in + f_out - fines_inside0) / fines_inside0}
+            summary["samples"] = outlet.sample_rows
         if has_fines:
             fines = self.fines_volume()
             summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}

@@ -89,7 +89,7 @@ def dirichlet_conditions(ctx, W, flow_index: int):
     return bcs
 
 
-def set_outlet_speed(u_out, speed: float) -> None:
-    """Plug flow u = U n_out with n_out = (0, -1) on the horizontal outlet."""
-    u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -speed * np.ones(x.shape[1])]))
+def set_outlet_velocity(u_out, profile, scale: float) -> None:
+    """u = scale U(x) n_out with n_out = (0, -1) on the horizontal outlet (profile: outlet.outlet_profile)."""
+    u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -scale * profile(x[0])]))
 

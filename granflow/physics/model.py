@@ -107,13 +107,12 @@ class Model:
             F += extra(ctx)
         self.F = F
         self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
-        if getattr(ctx, "outlet_velocity", None) is not None:
-            from .outlet import outlet_speed
-            speed = outlet_speed(case, scene.outline.axisymmetric)
+        if ctx.outlet_velocity is not None:
+            from .outlet import outlet_profile
+            self.outlet_speed, profile = outlet_profile(case, scene.outline.axisymmetric)
             ramp = case.operation.outlet_ramp
-            self.outlet_speed = speed
-            self.time_hooks.append(lambda t: flow.set_outlet_speed(
-                ctx.outlet_velocity, speed * (min(1.0, t / ramp) if ramp > 0 else 1.0)))
+            self.time_hooks.append(lambda t: flow.set_outlet_velocity(
+                ctx.outlet_velocity, profile, min(1.0, t / ramp) if ramp > 0 else 1.0))
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
         self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
                            for f, i in self.index.items()}
@@ -176,6 +175,12 @@ class Model:
                                                           self.case.physics.gravity)
         for hook in self.time_hooks:      # after gravity: imposed data may override it
             hook(t)
+
+    def outlet_flux(self, expr) -> float:
+        """int expr u.n over the outlet (2 pi r weight when axisymmetric), reduced over ranks."""
+        n = ufl.FacetNormal(self.mesh)
+        form = fem.form(expr * ufl.dot(self.ctx.now["u"], n) * self.ctx.ops.volume_weight * self.ctx.ds("outlet"))
+        return self.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
     def integral(self, expr) -> float:
         """int expr dV over the domain (2 pi r weight when axisymmetric), reduced over ranks."""

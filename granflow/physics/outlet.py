@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def planar_depth(case) -> float:
     depth = case.operation.planar_depth
@@ -31,12 +33,21 @@ def outlet_area(case, axisymmetric: bool) -> float:
     return math.pi * (width / 2) ** 2 if axisymmetric else width * planar_depth(case)
 
 
-def outlet_speed(case, axisymmetric: bool) -> float:
-    return discharge_rate(case, axisymmetric) / outlet_area(case, axisymmetric)
-
-
 def mean_cylinder_velocity(case, outline) -> float:
     """Q over the cylinder's cross-section: the speed of a mass-flow free surface."""
     d = case.scene.geometry.diameter
     area = math.pi * (d / 2) ** 2 if outline.axisymmetric else d * planar_depth(case)
     return discharge_rate(case, outline.axisymmetric) / area
+
+
+def outlet_profile(case, axisymmetric: bool):
+    """Centre speed U0 and the profile x -> U0 (1 - (|x|/a)^k) whose integral is the discharge rate:
+    axisymmetric int 2 pi r U dr = U0 pi a^2 k/(k+2); planar L int U dx = U0 2 a L k/(k+1)."""
+    k = case.operation.outlet_profile_exponent
+    a = 0.5 * case.scene.geometry.outlet_width
+    Q = discharge_rate(case, axisymmetric)
+    if axisymmetric:
+        u0 = Q * (k + 2) / (k * math.pi * a * a)
+    else:
+        u0 = Q * (k + 1) / (k * 2 * a * planar_depth(case))
+    return u0, (lambda r: u0 * (1.0 - np.minimum(np.abs(r) / a, 1.0) ** k))
