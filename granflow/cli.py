@@ -30,6 +30,10 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true", help="no progress line")
     sp = sub.add_parser("report", help="tumbler measures of a finished run (tumbler.csv, profiles.csv, plots/)")
     sp.add_argument("run_dir", help="run folder (with case.yaml and fields.h5)")
+    sp = sub.add_parser("compare", help="NRMSE of a silo run's normalized fines fraction against measured points")
+    sp.add_argument("run_dir")
+    sp.add_argument("data", help="CSV: '#' header naming the source; columns fraction_discharged, "
+                                 "normalized_fines_fraction")
     sp = sub.add_parser("schema", help="print the case reference (Markdown) generated from the schema")
     sp.add_argument("--readme", default=None, metavar="README.md",
                     help="rewrite the case reference between the markers of this README instead")
@@ -43,6 +47,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             return _schema(args.readme)
         if args.command == "report":
             return _report(Path(args.run_dir))
+        if args.command == "compare":
+            return _compare(Path(args.run_dir), Path(args.data))
         case = load_case(args.case, args.overrides)
     except CaseError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)
@@ -81,9 +87,32 @@ def _run(case, args) -> int:
 
     run_dir = Path(args.resume or args.out or case.run_dir)
     status = Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
-    if status == 0 and case.is_tumbler and MPI.COMM_WORLD.rank == 0:
-        _report(run_dir)
+    if MPI.COMM_WORLD.rank == 0 and (run_dir / "summary.json").is_file():
+        if status == 0 and case.is_tumbler:
+            _report(run_dir)
+        if case.is_silo and (run_dir / "outlet.csv").is_file():
+            from .postprocess.silo import outlet_plot
+            outlet_plot(run_dir, case.output.data)
     return status
+
+
+def _compare(run_dir: Path, data: Path) -> int:
+    from .postprocess.silo import nrmse, read_measured, samples_of
+
+    samples = samples_of(run_dir)
+    if not samples:
+        print(f"granflow: error: {run_dir}: no samples.csv (a silo run with segregation writes it)", file=sys.stderr)
+        return 2
+    try:
+        dx, dy, source = read_measured(data)
+    except (OSError, KeyError, ValueError) as exc:
+        print(f"granflow: error: {data}: {exc}", file=sys.stderr)
+        return 2
+    value = nrmse([s["fraction_discharged"] for s in samples], [s["normalized_fines_fraction"] for s in samples],
+                  dx, dy)
+    print(json.dumps({"run": str(run_dir), "data": str(data), "source": source, "points": len(dx),
+                      "nrmse": value}, indent=2))
+    return 0
 
 
 def _report(run_dir: Path) -> int:

@@ -185,6 +185,9 @@ MATERIAL: Dict[str, Param] = {
                   gt=0, source="thesis table 3.2"),
     "fine_diameter": F(None, "m", "fine particle diameter d_f (segregation)", gt=0, optional=True),
     "coarse_diameter": F(None, "m", "coarse particle diameter d_c (segregation)", gt=0, optional=True),
+    "solid_fraction": F(0.6, "-", "solid volume fraction nu of the bed: particle density rho_g/nu (Poole's "
+                        "random-mixture variance needs particle masses)", gt=0, le=1,
+                        source="assumption: random packing of spheres"),
     "mixture_diameter": B(False, "rheology uses the local <d> = omega d_f + (1-omega) d_c"),
     "friction": F(0.5, "-", "effective friction coefficient mu = tan(internal friction angle)", gt=0,
                   source="thesis table 3.1"),

@@ -21,12 +21,16 @@ from .geometry import build_mesh
 from .output import checkpoint
 from .output.fields import FieldWriter
 from .output.outlet_log import OutletLog
-from .physics.outlet import planar_depth
+from .physics.outlet import discharge_rate, outlet_area, planar_depth
 from .output.summary import StepLog, write_summary
 from .physics.model import Model
 from .physics.segregation import omega_expression
 from .solver import NonlinearSolver
 from .timestepping import StepController, StepFailure, bdf_order, finished
+
+
+STAGNANT_MARKS = (0.1, 0.3, 0.6)      # fractions discharged at which the stagnant fraction is measured (issue 5)
+STAGNANT_SPEED = 0.01                  # "stagnant": slower than 1 % of the mean outlet speed
 
 
 def output_expressions(model, names):
@@ -74,6 +78,15 @@ class Run:
         if text.strip():
             with open(self.run_dir / "run.log", "a") as f:
                 f.write(f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
+
+    def stagnant_fraction(self) -> float:
+        """Fraction of the granular volume moving slower than 1 % of the mean outlet speed."""
+        m = self.model
+        u = m.ctx.now["u"]
+        limit = STAGNANT_SPEED * discharge_rate(self.case, self.scene.outline.axisymmetric) / \
+            outlet_area(self.case, self.scene.outline.axisymmetric)
+        slow = ufl.conditional(ufl.lt(ufl.dot(u, u), limit ** 2), 1.0, 0.0)
+        return m.integral(m.mixture.phi * slow) / m.integral(m.mixture.phi)
 
     def fines_volume(self) -> float:
         """Fines volume int c dV (c = phi omega, the transported fines volume fraction)."""
@@ -174,6 +187,7 @@ class Run:
             if state is not None and "outlet" in state:
                 outlet.restore(state["outlet"])
             fines_inside0 = depth * fines0 if has_fines else None
+            stagnant = {}
         writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{step}.xdmf"),
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
         steplog = StepLog(self.run_dir / "steps.csv", rank, append=state is not None)
@@ -246,6 +260,9 @@ class Run:
                                depth * m.outlet_flux(m.ctx.now["fines"]) if has_fines else float("nan"),
                                depth * volume, depth * self.fines_volume() if has_fines else float("nan"))
                     discharged_enough = outlet.fraction_discharged >= case.operation.stop_fraction
+                    for mark in STAGNANT_MARKS:
+                        if mark not in stagnant and outlet.fraction_discharged >= mark:
+                            stagnant[mark] = self.stagnant_fraction()
                 if t >= next_output * (1 - 1e-9) or finished(t, t_end) or discharged_enough:
                     writer.write(t)
                     while next_output <= t * (1 + 1e-9):
@@ -302,6 +319,21 @@ class Run:
                                             "discharged_mass": case.material.density * f_out,
                                             "relative_error": (f_in + f_out - fines_inside0) / fines_inside0}
             summary["samples"] = outlet.sample_rows
+            summary["stagnant_fraction"] = {f"{k:g}": v for k, v in stagnant.items()}
+            if stagnant:
+                reference = stagnant.get(0.3, stagnant[max(stagnant)])
+                summary["flow_regime"] = "funnel" if reference > 0.1 else "mass"
+            if has_fines and outlet.sample_rows:
+                from .postprocess.silo import mixing_index, poole_random_deviation, sample_variance
+                mat = case.material
+                rho_p = mat.density / mat.solid_fraction
+                particle = lambda d: rho_p * math.pi * d ** 3 / 6        # noqa: E731
+                omega0 = case.physics.segregation_params.omega0
+                y = [r["fines_fraction"] for r in outlet.sample_rows]
+                sigma_r = poole_random_deviation(omega0, mat.density * case.output.sample_volume,
+                                                 particle(mat.fine_diameter), particle(mat.coarse_diameter))
+                summary["sample_variance"] = sample_variance(y, omega0)
+                summary["mixing_index"] = mixing_index(y, omega0, sigma_r)
         if has_fines:
             fines = self.fines_volume()
             summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}

@@ -68,3 +68,42 @@ def test_resumed_discharge_continues_the_log(tmp_path):
     assert float(b[-1]["cumulative_mass"]) == pytest.approx(float(a[-1]["cumulative_mass"]), rel=1e-6)
     s = json.loads((part / "summary.json").read_text())
     assert abs(s["granular_balance"]["relative_error"]) < 1e-3
+
+
+@pytest.mark.parametrize("name,regime", [("silo_funnel", "funnel"), ("silo_mass", "mass")])
+def test_flow_regime(tmp_path, name, regime):
+    """Funnel hopper: >= 20 % of the bed stagnant at 30 % discharged; mass-flow hopper: < 5 %."""
+    out = tmp_path / name
+    run_cli(["run", CASES / f"{name}.yaml", "--out", out, "--set", "time.end_time=30",
+             "--set", "operation.stop_fraction=0.32"] + COARSE, cwd=tmp_path)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "completed" and s["fraction_discharged"] >= 0.32
+    stagnant = s["stagnant_fraction"]["0.3"]
+    assert (stagnant >= 0.2) if regime == "funnel" else (stagnant < 0.05)
+    assert s["flow_regime"] == regime
+    assert abs(s["granular_balance"]["relative_error"]) < 1e-3
+    assert (out / "plots" / "outlet.png").is_file()
+
+
+def test_compare_nrmse(tmp_path):
+    """NRMSE against points made from the run's own samples, scaled by 1.1 at the same abscissae:
+    RMSE = 0.1 rms(model), mean(data) = 1.1 mean(model). The data file names its source in its header."""
+    import numpy as np
+
+    out = silo_run(tmp_path, "silo", 5.0, ["--set", "operation.stop_fraction=0.04",
+                                           "--set", "output.sample_volume=5e-6"])
+    samples = rows(out / "samples.csv")
+    x = np.array([float(r["fraction_discharged"]) for r in samples])
+    y = np.array([float(r["normalized_fines_fraction"]) for r in samples])
+    data = tmp_path / "points.csv"
+    data.write_text("# source: synthetic test points, 1.1 x this run's own samples (not measurements)\n"
+                    "fraction_discharged,normalized_fines_fraction\n"
+                    + "".join(f"{a},{1.1 * b}\n" for a, b in zip(x, y)))
+    proc = run_cli(["compare", out, data], cwd=tmp_path)
+    result = json.loads(proc.stdout[proc.stdout.index("{"):])
+    expect = 0.1 * np.sqrt(np.mean(y ** 2)) / (1.1 * np.mean(y))
+    assert result["nrmse"] == pytest.approx(expect, rel=1e-9) and result["points"] == len(x)
+    unnamed = tmp_path / "unnamed.csv"
+    unnamed.write_text("fraction_discharged,normalized_fines_fraction\n0.1,1.0\n")
+    bad = run_cli(["compare", out, unnamed], cwd=tmp_path, check=False)
+    assert bad.returncode == 2 and "source" in bad.stderr

@@ -1,0 +1,101 @@
+"""Silo measures (thesis ch. 4-5): the samples' variance (eq. 4.1) and Poole mixing index (eq. 4.3),
+the NRMSE of the normalized fines fraction against measured points, and the outlet plot."""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+
+def sample_variance(fractions: Sequence[float], omega0: float) -> float:
+    """sigma^2 = sum (y_i - mu)^2 / N with mu the known (initial) fines fraction (eq. 4.1)."""
+    y = np.asarray(fractions, dtype=float)
+    return float(np.mean((y - omega0) ** 2)) if y.size else float("nan")
+
+
+def poole_random_deviation(omega0: float, sample_mass: float, fine_particle_mass: float,
+                           coarse_particle_mass: float) -> float:
+    """sigma_R of a random binary mixture of unequal particles (Poole et al. 1964):
+    sigma_R^2 = p q (p w_q + q w_p) / W, p = fines fraction, w_p, w_q the particle masses, W the sample mass."""
+    p, q = omega0, 1.0 - omega0
+    return math.sqrt(p * q * (p * coarse_particle_mass + q * fine_particle_mass) / sample_mass)
+
+
+def mixing_index(fractions: Sequence[float], omega0: float, sigma_random: float) -> float:
+    """MI = sigma_R / s (eq. 4.3): 1 for a random mixture, -> 0 as the samples segregate."""
+    s = math.sqrt(sample_variance(fractions, omega0))
+    return sigma_random / s if s > 0 else float("inf")
+
+
+def read_measured(path: Path) -> Tuple[List[float], List[float], str]:
+    """A data CSV: '#' header lines (the first names the source), then columns fraction_discharged and
+    normalized_fines_fraction."""
+    source, xs, ys = "", [], []
+    with open(path) as f:
+        lines = [line for line in f]
+    comments = [line[1:].strip() for line in lines if line.startswith("#")]
+    source = comments[0] if comments else ""
+    reader = csv.DictReader(line for line in lines if not line.startswith("#"))
+    for row in reader:
+        xs.append(float(row["fraction_discharged"]))
+        ys.append(float(row["normalized_fines_fraction"]))
+    if not source:
+        raise ValueError(f"{path}: the first header line must name the data's source")
+    return xs, ys, source
+
+
+def nrmse(model_x: Sequence[float], model_y: Sequence[float], data_x: Sequence[float],
+          data_y: Sequence[float]) -> float:
+    """Root mean square error of the model (interpolated at the measured points) over the mean of the
+    measured values (thesis section 5.5.1)."""
+    pred = np.interp(np.asarray(data_x), np.asarray(model_x), np.asarray(model_y))
+    y = np.asarray(data_y)
+    return float(np.sqrt(np.mean((pred - y) ** 2)) / np.mean(y))
+
+
+def samples_of(run_dir: Path) -> List[Dict[str, float]]:
+    path = Path(run_dir) / "samples.csv"
+    if not path.is_file():
+        return []
+    with open(path) as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
+    """plots/outlet.png: normalized fines fraction of the samples (and of the stream) against fraction
+    discharged, with measured points when a data CSV is given."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    with open(run_dir / "outlet.csv") as f:
+        log = list(csv.DictReader(f))
+    samples = samples_of(run_dir)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    omega0 = None
+    if samples:
+        first = samples[0]
+        omega0 = first["fines_fraction"] / first["normalized_fines_fraction"]
+        ax.plot([s["fraction_discharged"] for s in samples], [s["normalized_fines_fraction"] for s in samples],
+                "o-", label="samples")
+    if omega0:
+        x = [float(r["fraction_discharged"]) for r in log if r["outlet_fines_fraction"] not in ("", "nan")]
+        y = [float(r["outlet_fines_fraction"]) / omega0 for r in log if r["outlet_fines_fraction"] not in ("", "nan")]
+        ax.plot(x, y, "-", lw=0.8, alpha=0.6, label="outlet stream")
+    if data is not None:
+        dx, dy, source = read_measured(Path(data))
+        ax.plot(dx, dy, "s", label=f"measured ({source[:40]})")
+    ax.axhline(1.0, color="k", lw=0.5)
+    ax.set_xlabel("fraction discharged")
+    ax.set_ylabel("normalized fines fraction")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    (run_dir / "plots").mkdir(exist_ok=True)
+    path = run_dir / "plots" / "outlet.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
