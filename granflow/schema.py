@@ -338,7 +338,10 @@ SOLVER: Dict[str, Any] = {
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),
-    "rtol": F(1.0e-8, "-", "tolerance on the residual relative to the step's first one", gt=0),
+    "rtol": F(1.0e-6, "-", "tolerance on the residual relative to the step's first one (either criterion "
+              "ends Newton)", gt=0,
+              source="measured: at the silo outlet's start-up the round-off floor lies above atol; 1e-8 "
+                     "never converged there"),
     "petsc_options": Param("mapping", {}, "-", "PETSc options passed through (override the defaults)"),
 }
 
