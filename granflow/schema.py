@@ -342,6 +342,10 @@ SOLVER: Dict[str, Any] = {
               "ends Newton)", gt=0,
               source="measured: at the silo outlet's start-up the round-off floor lies above atol; 1e-8 "
                      "never converged there"),
+    "update_tolerance": F(1e-10, "-", "Newton has also converged when its update is below this for every field, "
+                          "relative to the field's scale (u: sqrt(|g| L), p: rho_g |g| L, theta: theta*, phi and c: "
+                          "1); at the round-off floor neither residual criterion can be met", gt=0,
+                          source="measured: a silo outlet start-up stalled at dt_min with the state unchanged"),
     "petsc_options": Param("mapping", {}, "-", "PETSc options passed through (override the defaults)"),
 }
 

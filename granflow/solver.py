@@ -7,6 +7,7 @@ from typing import Dict, Optional
 
 import numpy as np
 from dolfinx import fem
+from mpi4py import MPI
 from dolfinx.fem.petsc import (apply_lifting, assemble_matrix, assemble_vector, create_matrix,
                                create_vector, set_bc)
 from petsc4py import PETSc
@@ -71,7 +72,6 @@ class NonlinearSolver:
         # Convergence on the RMS residual density: the 2-norm over sqrt(N) divided by the mean cell
         # measure. Each block's residual is already dimensionless (divided by its load scale), so `atol`
         # is the same fraction of the load for every block and on every mesh.
-        from mpi4py import MPI
         import ufl
         area = comm.allreduce(fem.assemble_scalar(fem.form(1.0 * ufl.dx(domain=model.mesh))), op=MPI.SUM)
         cells = comm.allreduce(model.mesh.topology.index_map(model.mesh.topology.dim).size_local, op=MPI.SUM)
@@ -79,6 +79,12 @@ class NonlinearSolver:
         self.norm_scale = np.sqrt(n) * area / cells
         self.atol, self.rtol = float(merged["snes_atol"]), float(merged["snes_rtol"])
         self.max_it = int(merged["snes_max_it"])
+        self.update_tol = case.solver.update_tolerance
+        sc = model.ctx.scales
+        field_scale = {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length,
+                       "theta": case.material.theta_star, "phi": 1.0, "fines": 1.0}
+        n_owned = model.W.dofmap.index_map.size_local * model.W.dofmap.index_map_bs
+        self._field_blocks = [(model.dofs(f)[model.dofs(f) < n_owned], field_scale[f]) for f in model.fields]
         self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
         self.options = merged
@@ -103,9 +109,20 @@ class NonlinearSolver:
             return reason.CONVERGED_FNORM_ABS
         if it > 0 and fnorm < self.rtol * self.f0:
             return reason.CONVERGED_FNORM_RELATIVE
+        if it > 0 and self._update_negligible(snes):
+            return reason.CONVERGED_SNORM_RELATIVE
         if it >= self.max_it:
             return reason.DIVERGED_MAX_IT
         return reason.CONVERGED_ITERATING
+
+    def _update_negligible(self, snes) -> bool:
+        """The last Newton update is below update_tolerance times each field's scale (MPI max)."""
+        dx = snes.getSolutionUpdate().array_r
+        worst = 0.0
+        for dofs, scale in self._field_blocks:
+            if dofs.size:
+                worst = max(worst, float(np.max(np.abs(dx[dofs]))) / scale)
+        return self.model.mesh.comm.allreduce(worst, op=MPI.MAX) < self.update_tol
 
     def residual_density(self) -> float:
         """RMS residual density of the last solve (the quantity `atol` bounds)."""

@@ -29,14 +29,18 @@ def test_thesis_linear(shear, omega):
 
 @pytest.mark.parametrize("shear,omega", [(1.0, 0.0), (5.0, 0.2), (20.0, 0.6)])
 def test_thesis_K_of_omega(shear, omega):
-    K = max(7.9 * (1 - omega) - 2.4, 0.0)
+    x = 7.9 * (1 - omega) - 2.4
+    K = 0.5 * (x + math.sqrt(x * x + 0.05 ** 2))        # the smooth floor
+    assert math.isclose(K, max(x, 0.0), rel_tol=2e-3)   # = the plain K away from the floor
     assert math.isclose(v("thesis_K_of_omega", shear, omega), K * DC * (1 - omega) * (1 - R) * shear,
-                        abs_tol=1e-15)
+                        rel_tol=1e-12)
 
 
 def test_K_floored_at_zero():
-    # 7.9 (1 - omega) - 2.4 < 0 for omega > 0.696: K = 0, no percolation
-    assert v("thesis_K_of_omega", 10.0, 0.8) == 0.0
+    # 7.9 (1 - omega) - 2.4 < 0 for omega > 0.696: K ~ 0 (smooth floor: below 1e-3 of K(0)), no percolation
+    K0 = 7.9 - 2.4
+    assert 0 <= v("thesis_K_of_omega", 10.0, 0.8) < 1e-3 * K0 * DC * 0.2 * (1 - R) * 10.0
+    assert v("thesis_K_of_omega", 10.0, 0.9) < v("thesis_K_of_omega", 10.0, 0.8)
 
 
 @pytest.mark.parametrize("shear,omega", [(0.5, 0.1), (5.0, 0.2), (40.0, 0.5)])

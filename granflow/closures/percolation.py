@@ -32,11 +32,17 @@ def thesis_linear(shear, omega, d_f, d_c, g, p):
     return p.K * d_c * concentration_factor(omega, d_ratio, p.concentration) * (1 - d_ratio) * _num(shear)
 
 
+K_FLOOR_SMOOTHING = 0.05     # delta of the smooth floor of K(omega): below 1e-3 where the plain floor is 0
+
+
 def thesis_K_of_omega(shear, omega, d_f, d_c, g, p):
-    """As thesis_linear with K(omega) = max(K_S (1 - omega) + K_T, 0) (eq. 5.1; fit K_S = 7.9,
-    K_T = -2.4 in our sign convention, positive along gravity)."""
+    """As thesis_linear with K(omega) = K_S (1 - omega) + K_T floored at 0 (eq. 5.1; fit K_S = 7.9,
+    K_T = -2.4 in our sign convention, positive along gravity). The floor is smooth,
+    (x + sqrt(x^2 + delta^2))/2: where fines pile up past omega = 0.696 the plain floor's kink made
+    Newton cycle (a silo outlet start-up)."""
     d_ratio = d_f / d_c
-    K = ufl.max_value(p.K_S * (1.0 - _num(omega)) + p.K_T, 0.0)
+    x = p.K_S * (1.0 - _num(omega)) + p.K_T
+    K = 0.5 * (x + ufl.sqrt(x * x + K_FLOOR_SMOOTHING ** 2))
     return K * d_c * concentration_factor(omega, d_ratio, p.concentration) * (1 - d_ratio) * _num(shear)
 
 
