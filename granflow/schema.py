@@ -293,8 +293,9 @@ OPERATION: Dict[str, Param] = {
                                  "smoothed to zero at the outlet edge, normalised to the discharge rate; a "
                                  "pure plug's jump at the outlet-wall corner piled phi up to 1.9 there", gt=0,
                                  source="assumption: measured with k = infinity (plug)"),
-    "outlet_ramp": F(0.05, "s", "silos: the outlet speed rises linearly to its value over this time", ge=0,
-                     source="assumption: avoids an impulsive start; short against the discharge"),
+    "outlet_ramp": F(0.5, "s", "silos: the outlet speed rises linearly to its value over this time", ge=0,
+                     source="measured: with 0.05 s the default funnel mesh stalled at the start (the outlet "
+                            "drives a still rigid bed); 0.5 s is short against the discharge"),
     "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the initial mass discharged", gt=0,
                        le=1),
 }
