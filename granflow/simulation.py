@@ -258,7 +258,8 @@ class Run:
                     phi_now = m.ctx.now["phi"]
                     outlet.add(t, dt, depth * m.outlet_flux(phi_now),
                                depth * m.outlet_flux(m.ctx.now["fines"]) if has_fines else float("nan"),
-                               depth * volume, depth * self.fines_volume() if has_fines else float("nan"))
+                               depth * volume, depth * self.fines_volume() if has_fines else float("nan"),
+                               a0=float(m.ctx.ddt.a0.value), a2=float(m.ctx.ddt.a2.value))
                     discharged_enough = outlet.fraction_discharged >= case.operation.stop_fraction
                     for mark in STAGNANT_MARKS:
                         if mark not in stagnant and outlet.fraction_discharged >= mark:

@@ -19,6 +19,7 @@ class OutletLog:
         self.sample_volume, self.max_samples, self.omega0 = sample_volume, samples, omega0
         self.discharged_volume = 0.0
         self.discharged_fines = 0.0
+        self._last_dv = self._last_df = 0.0
         self.sample_rows: List[Dict[str, float]] = []
         self._sample_fines = 0.0
         self._sample_volume = 0.0
@@ -35,8 +36,13 @@ class OutletLog:
         return self.discharged_volume / self.initial_volume
 
     def add(self, t: float, dt: float, volume_rate: float, fines_rate: float, volume_inside: float,
-            fines_inside: float) -> None:
-        dv, df = volume_rate * dt, fines_rate * dt
+            fines_inside: float, a0: float = 1.0, a2: float = 0.0) -> None:
+        """Log an accepted step. a0, a2: the step's BDF coefficients. BDF2 conserves
+        a0 dV_{n+1} - a2 dV_n = -dt R_{n+1}, so the discharged increment that closes the balance exactly is
+        d_{n+1} = (dt R_{n+1} + a2 d_n) / a0 (dt R on a BDF1 step)."""
+        dv = (volume_rate * dt + a2 * self._last_dv) / a0
+        df = (fines_rate * dt + a2 * self._last_df) / a0 if fines_rate == fines_rate else float("nan")
+        self._last_dv, self._last_df = dv, df
         self.discharged_volume += dv
         self.discharged_fines += df
         self._cut_samples(dv, df)
@@ -73,11 +79,13 @@ class OutletLog:
     def state(self) -> Dict[str, object]:
         """What a checkpoint needs to continue the log."""
         return {"discharged_volume": self.discharged_volume, "discharged_fines": self.discharged_fines,
+                "last_increments": [self._last_dv, self._last_df],
                 "samples": self.sample_rows, "sample_volume_open": self._sample_volume,
                 "sample_fines_open": self._sample_fines}
 
     def restore(self, state: Dict[str, object]) -> None:
         self.discharged_volume, self.discharged_fines = state["discharged_volume"], state["discharged_fines"]
+        self._last_dv, self._last_df = state["last_increments"]
         self.sample_rows = list(state["samples"])
         self._sample_volume, self._sample_fines = state["sample_volume_open"], state["sample_fines_open"]
 
