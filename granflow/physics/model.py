@@ -42,7 +42,7 @@ def scene_scales(case, outline) -> Scales:
         flow_velocity = 2 * abs(case.operation.rotation_speed) * length
     else:
         length = xmax - xmin if not outline.axisymmetric else 2 * xmax
-        from ..physics.outlet import mean_cylinder_velocity
+        from .outlet import mean_cylinder_velocity
         flow_velocity = mean_cylinder_velocity(case, outline)
     return Scales(length=length, velocity=math.sqrt(g * length), density=case.material.density,
                   gravity=g, flow_velocity=max(flow_velocity, 1e-12))
