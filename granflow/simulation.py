@@ -100,8 +100,12 @@ class Run:
         if "phi" in m.index:
             phi = m.w.x.array[m.dofs("phi")]
             c = c[phi >= 0.9] / phi[phi >= 0.9]
-        lo = self.comm.allreduce(float(c.min()) if c.size else math.inf, op=MPI.MIN)
-        hi = self.comm.allreduce(float(c.max()) if c.size else -math.inf, op=MPI.MAX)
+        return self._global_range(c)
+
+    def _global_range(self, a: np.ndarray):
+        """(min, max) of the local values `a` over all ranks (a rank may hold none)."""
+        lo = self.comm.allreduce(float(a.min()) if a.size else math.inf, op=MPI.MIN)
+        hi = self.comm.allreduce(float(a.max()) if a.size else -math.inf, op=MPI.MAX)
         return lo, hi
 
     def granular_volume(self) -> float:
@@ -116,9 +120,7 @@ class Run:
         a = self.model.w.x.array[self.model.dofs(field)]
         if granular_only and "phi" in self.model.index:
             a = a[self.model.w.x.array[self.model.dofs("phi")] >= 0.5]
-        lo = self.comm.allreduce(float(a.min()) if a.size else math.inf, op=MPI.MIN)
-        hi = self.comm.allreduce(float(a.max()) if a.size else -math.inf, op=MPI.MAX)
-        return lo, hi
+        return self._global_range(a)
 
     def max_speed(self) -> float:
         if "u" not in self.model.index:
@@ -306,15 +308,14 @@ class Run:
         }
         if outlet is not None:
             outlet.close()
-            d = depth
-            inside, out_v = d * volume, outlet.discharged_volume
-            summary["granular_balance"] = {"initial_mass": case.material.density * d * volume0,
+            inside, out_v = depth * volume, outlet.discharged_volume
+            summary["granular_balance"] = {"initial_mass": case.material.density * depth * volume0,
                                            "inside_mass": case.material.density * inside,
                                            "discharged_mass": case.material.density * out_v,
-                                           "relative_error": (inside + out_v - d * volume0) / (d * volume0)}
+                                           "relative_error": (inside + out_v - depth * volume0) / (depth * volume0)}
             summary["fraction_discharged"] = outlet.fraction_discharged
             if has_fines:
-                f_in, f_out = d * self.fines_volume(), outlet.discharged_fines
+                f_in, f_out = depth * self.fines_volume(), outlet.discharged_fines
                 summary["fines_balance"] = {"initial_mass": case.material.density * fines_inside0,
                                             "inside_mass": case.material.density * f_in,
                                             "discharged_mass": case.material.density * f_out,
@@ -325,16 +326,8 @@ class Run:
                 reference = stagnant.get(0.3, stagnant[max(stagnant)])
                 summary["flow_regime"] = "funnel" if reference > 0.1 else "mass"
             if has_fines and outlet.sample_rows:
-                from .postprocess.silo import mixing_index, poole_random_deviation, sample_variance
-                mat = case.material
-                rho_p = mat.density / mat.solid_fraction
-                particle = lambda d: rho_p * math.pi * d ** 3 / 6        # noqa: E731
-                omega0 = case.physics.segregation_params.omega0
-                y = [r["fines_fraction"] for r in outlet.sample_rows]
-                sigma_r = poole_random_deviation(omega0, mat.density * case.output.sample_volume,
-                                                 particle(mat.fine_diameter), particle(mat.coarse_diameter))
-                summary["sample_variance"] = sample_variance(y, omega0)
-                summary["mixing_index"] = mixing_index(y, omega0, sigma_r)
+                from .postprocess.silo import sample_statistics
+                summary.update(sample_statistics(case, [r["fines_fraction"] for r in outlet.sample_rows]))
         if has_fines:
             fines = self.fines_volume()
             summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}

@@ -84,6 +84,7 @@ class NonlinearSolver:
         field_scale = {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length,
                        "theta": case.material.theta_star, "phi": 1.0, "fines": 1.0}
         n_owned = model.W.dofmap.index_map.size_local * model.W.dofmap.index_map_bs
+        # per field: its owned dofs in the local array, and its scale (update criterion, hot spot)
         self._field_blocks = [(model.dofs(f)[model.dofs(f) < n_owned], field_scale[f]) for f in model.fields]
         self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
@@ -175,10 +176,8 @@ class NonlinearSolver:
         values = self.b.array
         model = self.model
         best = {"field": None, "value": 0.0, "x": None}
-        n_local = len(values)
-        for f in model.fields:
+        for f, (owned, _) in zip(model.fields, self._field_blocks):
             dofs = model.dofs(f)
-            owned = dofs[dofs < n_local] if f != "u" else dofs[dofs < n_local]
             if owned.size == 0:
                 continue
             k = int(np.argmax(np.abs(values[owned])))

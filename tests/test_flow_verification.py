@@ -177,8 +177,6 @@ def test_manufactured_flow_temperature():
 def test_solver_recovers_after_a_failed_factorisation():
     """A failed LU factorisation must not poison the retry: PETSc keeps a failed factorisation's error,
     and without a reset every later solve failed at once (DIVERGED_LINEAR_SOLVE after 0 iterations)."""
-    from petsc4py import PETSc
-
     case = tumbler_case(physics={"temperature": False, "interface": False},
                         operation={"rotation_speed": 0.0}, material=MATERIAL)
     model = Model(case, rectangle_scene(8, 16, H, LENGTH))

@@ -1,7 +1,7 @@
 """fields.xdmf: one time series of the requested fields, interpolated to P1 (vectors to P1 vectors).
 
 Names and units (README): u [m/s] (tumbler frame), u_lab [m/s], p [Pa], theta [m^2/s^2], phi [-],
-eta [Pa s], shear_rate [1/s], inertial_number [-], omega [-], mean_diameter [m]."""
+eta [Pa s], shear_rate [1/s], inertial_number [-], omega [-], fines [-], mean_diameter [m]."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,10 +11,6 @@ import numpy as np
 import ufl
 from dolfinx import fem
 from dolfinx.io import XDMFFile
-
-UNITS = {"u": "m/s", "u_lab": "m/s", "p": "Pa", "theta": "m^2/s^2", "phi": "-", "eta": "Pa s",
-         "shear_rate": "1/s", "inertial_number": "-", "omega": "-", "fines": "-", "mean_diameter": "m"}
-
 
 class FieldWriter:
     def __init__(self, path: Path, mesh, expressions: Dict[str, object], names: List[str]):

@@ -17,7 +17,7 @@ def residual(ctx, mix):
     u, p = ctx.now["u"], ctx.now["p"]
     v, q = ctx.tests["u"], ctx.tests["p"]
     w, dx = ops.weight, ctx.dx
-    rho, eta = mix.rho, mix.eta
+    rho = mix.rho
 
     sigma = mix.stress(u, p)
     acceleration = ctx.ddt(u, ctx.prev["u"], ctx.older["u"]) + ufl.grad(u) * u

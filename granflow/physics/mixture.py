@@ -2,8 +2,6 @@
 granular viscosity (R1), strain rate, shear rate, positive pressure and particle diameter."""
 from __future__ import annotations
 
-import ufl
-
 from ..closures import rheology
 
 

@@ -30,6 +30,22 @@ def mixing_index(fractions: Sequence[float], omega0: float, sigma_random: float)
     return sigma_random / s if s > 0 else float("inf")
 
 
+def sample_statistics(case, fractions: Sequence[float]) -> Dict[str, float]:
+    """sample_variance (eq. 4.1) and mixing_index (eq. 4.3) of the samples' fines fractions, with Poole's
+    sigma_R for samples of output.sample_volume (particle density rho_g / solid_fraction)."""
+    mat = case.material
+    rho_p = mat.density / mat.solid_fraction
+
+    def particle(d):
+        return rho_p * math.pi * d ** 3 / 6
+
+    omega0 = case.physics.segregation_params.omega0
+    sigma_r = poole_random_deviation(omega0, mat.density * case.output.sample_volume,
+                                     particle(mat.fine_diameter), particle(mat.coarse_diameter))
+    return {"sample_variance": sample_variance(fractions, omega0),
+            "mixing_index": mixing_index(fractions, omega0, sigma_r)}
+
+
 def read_measured(path: Path) -> Tuple[List[float], List[float], str]:
     """A data CSV: '#' header lines (the first names the source), then columns fraction_discharged and
     normalized_fines_fraction."""
