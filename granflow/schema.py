@@ -223,6 +223,10 @@ RHEOLOGY: Dict[str, Param] = {
                         "least confining pressure of the dissipation; null = rho_g |g| d (one grain layer)",
                         gt=0, optional=True,
                         source="assumption: without it theta runs away where p -> 0 at the free surface"),
+    "theta_upwind_factor": F(0.5, "-", "streamline-upwind diffusion c xi(Pe) (3/2) rho h u u/|u| of the theta transport "
+                             "(T1); 0 = plain Galerkin, which let theta undershoot to -5 in air pockets at "
+                             "1.2 rad/s", ge=0,
+                             source="assumption: the segregation block's factor (benchmarks/segregation_shocks)"),
     "theta_initial": F(1.2, "m^2/s^2", "initial granular temperature theta_0", gt=0,
                        source="assumption: the flowing theta of model.md; from a cold bed (0.3) the eta_max cap "
                               "holds production near zero and the drum did not yield in 4 s (measured)"),

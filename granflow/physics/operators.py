@@ -10,6 +10,20 @@ import math
 
 import ufl
 
+# |u| is regularised as sqrt(u.u + (SPEED_FLOOR U)^2), U the velocity scale, so u u/|u| is defined at rest.
+SPEED_FLOOR = 1e-6
+
+
+def regularised_speed(ctx, u):
+    """|u| = sqrt(u.u + (SPEED_FLOOR U)^2): smooth at rest, so Newton's Jacobian exists there."""
+    return ufl.sqrt(ufl.dot(u, u) + ctx.const((SPEED_FLOOR * ctx.scales.velocity) ** 2))
+
+
+def streamline_diffusion(ctx, u):
+    """h u u/|u|: the streamline-upwind diffusion tensor (times an upwind factor) that keeps a
+    transported P1 field bounded at cell Peclet numbers >> 1 without smearing it crosswind."""
+    return ctx.h * ufl.outer(u, u) / regularised_speed(ctx, u)
+
 
 class Operators:
     def __init__(self, mesh, axisymmetric: bool):

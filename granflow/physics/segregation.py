@@ -16,10 +16,7 @@ import ufl
 from ..closures import rheology
 from ..closures.percolation import percolation_velocity
 from . import interface
-
-# |u| is regularised as sqrt(u.u + (SPEED_FLOOR U)^2), U the velocity scale, so u u/|u| is defined at rest.
-SPEED_FLOOR = 1e-6
-
+from .operators import streamline_diffusion
 
 def fines_fraction(c, phi, floor):
     """omega = c/phi, regularised as c/sqrt(phi^2 + floor^2) and clamped to [0, 1]: in the air (phi -> 0)
@@ -52,8 +49,8 @@ def residual(ctx, mix):
     # Streamline-upwind diffusion c h (u u/|u| + v_s g g): along the two transport directions only, so
     # the pattern is not smeared crosswind; it keeps omega bounded at cell Peclet numbers >> 1.
     c_up = ctx.const(seg.upwind_factor)
-    speed = ufl.sqrt(ufl.dot(u, u) + ctx.const((SPEED_FLOOR * ctx.scales.velocity) ** 2))
-    D_upwind = c_up * ctx.h * (ufl.outer(u, u) / speed + mix.phi * v_s * ufl.outer(g_hat, g_hat))
+    D_upwind = c_up * (streamline_diffusion(ctx, u)
+                       + ctx.h * mix.phi * v_s * ufl.outer(g_hat, g_hat))
     # Diffusion of the fraction, phi grad omega = grad c - omega grad phi: none across an interface at
     # uniform omega (a flux on grad c bled fines into the air and bent omega in the interface).
     grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.now["phi"]) if "phi" in ctx.now else ufl.grad(c)

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import ufl
 
+from .operators import regularised_speed, streamline_diffusion
+
 
 def residual(ctx, mix):
     ops = ctx.ops
@@ -20,8 +22,15 @@ def residual(ctx, mix):
     storage = 1.5 * rho * ctx.ddt(theta, theta_n, ctx.older["theta"]) * s * w * ctx.dx_lumped
     transport = 1.5 * rho * ufl.dot(u, ufl.grad(theta)) * s * w * ctx.dx
     conduction = mix.conductivity * ufl.dot(ufl.grad(theta), ufl.grad(s)) * w * ctx.dx
+    # Streamline upwinding of the transport, scaled by xi = Pe/sqrt(9 + Pe^2) of the cell Peclet number
+    # Pe = (3/2) rho |u| h / 2k': full upwinding in the layer (Pe ~ 500), O(h^2) where conduction resolves.
+    advection = 1.5 * rho * regularised_speed(ctx, u) * ctx.h
+    xi = advection / ufl.sqrt(advection ** 2 + (6 * mix.conductivity) ** 2)
+    c_up = ctx.const(ctx.case.physics.rheology.theta_upwind_factor)
+    upwind = (c_up * xi * 1.5 * rho * ufl.dot(ufl.dot(streamline_diffusion(ctx, u), ufl.grad(theta)), ufl.grad(s))
+              * w * ctx.dx)
     production = 2 * mix.eta * ufl.inner(mix.D, mix.D) * s * w * ctx.dx
     dissipation = mix.mu * mix.p_plus * mix.shear * theta / theta_ref * s * w * ctx.dx_lumped
-    F = storage + transport + conduction - production + dissipation                   # (T1)
+    F = storage + transport + upwind + conduction - production + dissipation                  # (T1)
     sc = ctx.scales
     return (1.0 / (ctx.case.material.friction * sc.density * sc.gravity * sc.velocity)) * F
