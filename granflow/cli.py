@@ -28,6 +28,14 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default=None, help="run folder (default runs/<case name>/)")
     sp.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue from RUN_DIR's checkpoint")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
+    sp = sub.add_parser("sweep", help="run cases over the product of --vary values; sweep.csv, sweep.json, plots/")
+    sp.add_argument("cases", nargs="+", help="case YAML files (each is swept)")
+    sp.add_argument("--vary", action="append", default=[], metavar="KEY.PATH=V1,V2,...",
+                    help="values of one case key (repeatable: the sweep is the product)")
+    sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a case value in every run (repeatable)")
+    sp.add_argument("--out", default="runs/sweep", help="sweep folder (default runs/sweep)")
+    sp.add_argument("--jobs", type=int, default=1, help="runs at a time (each is one serial process)")
     sp = sub.add_parser("report", help="tumbler measures of a finished run (tumbler.csv, profiles.csv, plots/)")
     sp.add_argument("run_dir", help="run folder (with case.yaml and fields.h5)")
     sp = sub.add_parser("compare", help="NRMSE of a silo run's normalized fines fraction against measured points")
@@ -49,6 +57,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             return _report(Path(args.run_dir))
         if args.command == "compare":
             return _compare(Path(args.run_dir), Path(args.data))
+        if args.command == "sweep":
+            from .sweep import sweep
+            return sweep(args.cases, args.vary, args.overrides, Path(args.out), args.jobs)
         case = load_case(args.case, args.overrides)
     except CaseError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)

@@ -256,6 +256,8 @@ SEGREGATION: Dict[str, Param] = {
                        "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
                        source="benchmarks/segregation_shocks: 0.5 at Courant <= 1 is the smallest bounded "
                               "error per second (0.25 overshoots, 1 doubles the error)"),
+    "crosswind_factor": F(0.0, "-", "crosswind diffusion c_cw h |u| (I - u u/|u|^2) of the fines (0 = none)",
+                          ge=0, source="assumption: measure its effect (silo outlet undershoot)"),
     "phase_floor": F(0.05, "-", "omega = c/sqrt(phi^2 + floor^2), clamped to [0, 1], from the fines volume "
                      "fraction c (0.1 % low where granular)", gt=0,
                      source="assumption: 1e-3 let noise in the air's c blow up (measured)"),

@@ -25,6 +25,12 @@ def streamline_diffusion(ctx, u):
     return ctx.h * ufl.outer(u, u) / regularised_speed(ctx, u)
 
 
+def crosswind_diffusion(ctx, u):
+    """h |u| (I - u u/|u|^2): diffusion across the streamlines only, scaled like the upwind term."""
+    speed = regularised_speed(ctx, u)
+    return ctx.h * (speed * ufl.Identity(len(u)) - ufl.outer(u, u) / speed)
+
+
 class Operators:
     def __init__(self, mesh, axisymmetric: bool):
         self.mesh = mesh

@@ -16,7 +16,7 @@ import ufl
 from ..closures import rheology
 from ..closures.percolation import percolation_velocity
 from . import interface
-from .operators import streamline_diffusion
+from .operators import crosswind_diffusion, streamline_diffusion
 
 def fines_fraction(c, phi, floor):
     """omega = c/phi, regularised as c/sqrt(phi^2 + floor^2) and clamped to [0, 1]: in the air (phi -> 0)
@@ -51,6 +51,9 @@ def residual(ctx, mix):
     c_up = ctx.const(seg.upwind_factor)
     D_upwind = c_up * (streamline_diffusion(ctx, u)
                        + ctx.h * mix.phi * v_s * ufl.outer(g_hat, g_hat))
+    # Crosswind diffusion c_cw h |u|: across the streamlines, where a front between a fines-rich dead
+    # zone and the flowing core meets converging streamlines (a hopper outlet) plain SU undershoots.
+    D_upwind += ctx.const(seg.crosswind_factor) * crosswind_diffusion(ctx, u)
     # Diffusion of the fraction, phi grad omega = grad c - omega grad phi: none across an interface at
     # uniform omega (a flux on grad c bled fines into the air and bent omega in the interface).
     grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.now["phi"]) if "phi" in ctx.now else ufl.grad(c)

@@ -160,3 +160,18 @@ def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface) -> D
 def mixing_potential(active_fraction: float, theta: float, speed: float) -> float:
     """M_p = (A_a/A_0) theta^(1/2) / u_bar (thesis eq. 3.12)."""
     return active_fraction * np.sqrt(theta) / speed if speed > 0 else float("nan")
+
+
+def segmental_angle(fill_fraction: float) -> float:
+    """The filling's segmental angle alpha of a drum (thesis fig. 3.1): alpha - sin(alpha) = 2 pi f."""
+    alpha = np.pi
+    for _ in range(50):       # Newton on a monotone function, from the half fill
+        alpha -= (alpha - np.sin(alpha) - 2 * np.pi * fill_fraction) / (1 - np.cos(alpha))
+    return float(alpha)
+
+
+def flow_rate_number(omega: float, diameter: float, particle: float, alpha: float, gravity: float) -> float:
+    """Q' = Q_0 / (d sqrt(g d)) with the filled drum's Q_0 = omega D^2/8 (1 - sin(alpha)/alpha)
+    (thesis eq. 3.2, 3.6)."""
+    q0 = abs(omega) * diameter ** 2 / 8 * (1 - np.sin(alpha) / alpha)
+    return float(q0 / (particle * np.sqrt(gravity * particle)))

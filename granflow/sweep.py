@@ -1,0 +1,231 @@
+"""`granflow sweep`: one or more cases over the Cartesian product of `--vary KEY=V1,V2,...` values.
+
+Every combination is validated before anything runs (a bad value stops the sweep naming the file and
+the key). Each run gets its own folder under the sweep folder; a folder whose summary says completed for
+the same resolved case is kept, so an interrupted sweep continues where it stopped. The sweep writes
+sweep.csv / sweep.json (one row per run: the varied values, status, cost and the scene's measures) and
+plots: silos the normalized fines fraction of every run against the fraction discharged, tumblers,
+when the rotation speed is varied, the mid-chord active depth against it with a fitted power law.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import csv
+import itertools
+import json
+import math
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from .case import CaseError, load_case
+
+
+@dataclass
+class Member:
+    case_file: Path
+    overrides: List[str]          # the varied values (KEY=VALUE), then the common --set values
+    values: Dict[str, str]        # varied key -> value text
+    folder: Path
+    resolved: str                 # the resolved case YAML
+    case: object                  # the validated Case
+
+
+def parse_vary(items: Sequence[str]) -> List[Tuple[str, List[str]]]:
+    """['a.b=1,2', ...] -> [('a.b', ['1', '2']), ...]."""
+    out = []
+    for item in items:
+        key, sep, values = item.partition("=")
+        if not sep or not key or not values:
+            raise CaseError(f"--vary {item!r}: expected KEY.PATH=V1,V2,...")
+        out.append((key.strip(), [v.strip() for v in values.split(",") if v.strip()]))
+    return out
+
+
+def _label(key: str, value: str) -> str:
+    return f"{key.split('.')[-1]}-{value}".replace("/", "_")
+
+
+def plan(case_files: Sequence[str], vary: Sequence[str], common: Sequence[str], out: Path) -> List[Member]:
+    """All members of the sweep, each validated (CaseError names the file and key of a bad one)."""
+    axes = parse_vary(vary)
+    members = []
+    for case_file in case_files:
+        for combo in itertools.product(*[[(k, v) for v in vs] for k, vs in axes]):
+            overrides = [f"{k}={v}" for k, v in combo] + list(common)
+            case = load_case(case_file, overrides)
+            name = "__".join([case.name] + [_label(k, v) for k, v in combo])
+            members.append(Member(Path(case_file), overrides, dict(combo), out / name, case.to_yaml(), case))
+    names = [m.folder.name for m in members]
+    if len(set(names)) != len(names):
+        raise CaseError("sweep: two members would share a run folder (the same case file twice?)")
+    return members
+
+
+def _done(member: Member) -> bool:
+    summary, case = member.folder / "summary.json", member.folder / "case.yaml"
+    if not summary.is_file() or not case.is_file():
+        return False
+    return json.loads(summary.read_text()).get("status") == "completed" and case.read_text() == member.resolved
+
+
+def run_member(member: Member) -> int:
+    if _done(member):
+        return 0
+    cmd = [sys.executable, "-m", "granflow.cli", "run", str(member.case_file), "--quiet", "--out", str(member.folder)]
+    for o in member.overrides:
+        cmd += ["--set", o]
+    member.folder.mkdir(parents=True, exist_ok=True)
+    with open(member.folder / "sweep-run.out", "w") as log:
+        return subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+
+
+def row_of(member: Member) -> Dict[str, object]:
+    """The member's measures from its summary.json (and report.json for tumblers)."""
+    row: Dict[str, object] = {"run": member.folder.name, "case": str(member.case_file)}
+    row.update(member.values)
+    path = member.folder / "summary.json"
+    if not path.is_file():
+        row["status"] = "not run"
+        return row
+    s = json.loads(path.read_text())
+    row.update({"status": s["status"], "time": s["time"], "wall_time": s["wall_time"], "cells": s["cells"],
+                "steps": s["steps"], "rejected_steps": s["rejected_steps"],
+                "newton_mean": s["newton_iterations_per_step"]["mean"]})
+    for key in ("fraction_discharged", "flow_regime", "sample_variance", "mixing_index"):
+        if key in s:
+            row[key] = s[key]
+    for key in ("granular_balance", "fines_balance"):
+        if key in s:
+            row[f"{key}_error"] = s[key]["relative_error"]
+    if "stagnant_fraction" in s:
+        for mark, value in s["stagnant_fraction"].items():
+            row[f"stagnant_at_{mark}"] = value
+    report = member.folder / "report.json"
+    if report.is_file():
+        averages = json.loads(report.read_text())["averages"]
+        for key in ("angle_deg", "active_fraction", "mixing_potential", "mean_inertial_number",
+                    "h_over_d_0.2L", "h_over_d_0.5L", "h_over_d_0.8L", "h_0.5L"):
+            row[key] = averages.get(key)
+    return row
+
+
+def power_law(x: Sequence[float], y: Sequence[float]) -> Optional[Dict[str, float]]:
+    """Least-squares fit y = a x^b in log-log (needs two or more positive points)."""
+    import numpy as np
+
+    pts = [(a, b) for a, b in zip(x, y) if a is not None and b is not None and a > 0 and b > 0]
+    if len(pts) < 2:
+        return None
+    lx, ly = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    b, log_a = np.polyfit(lx, ly, 1)
+    return {"exponent": float(b), "prefactor": float(math.exp(log_a)), "points": len(pts)}
+
+
+def write_results(members: List[Member], out: Path) -> Dict[str, object]:
+    rows = [row_of(m) for m in members]
+    keys: List[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(out / "sweep.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    result: Dict[str, object] = {"runs": rows}
+    speed_key = "operation.rotation_speed"
+    depth = [(m, r) for m, r in zip(members, rows)
+             if speed_key in m.values and r.get("status") == "completed" and r.get("h_0.5L")]
+    if depth:
+        result["active_depth_scaling"] = active_depth_scaling(depth, speed_key, out)
+    if any((m.folder / "samples.csv").is_file() for m in members):
+        _plot_outlet(members, out)
+    (out / "sweep.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+def _plot_outlet(members: List[Member], out: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .postprocess.silo import samples_of
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for m in members:
+        samples = samples_of(m.folder)
+        if samples:
+            ax.plot([s["fraction_discharged"] for s in samples], [s["normalized_fines_fraction"] for s in samples],
+                    "o-", ms=3, label=m.folder.name)
+    ax.axhline(1.0, color="k", lw=0.5)
+    ax.set_xlabel("fraction discharged")
+    ax.set_ylabel("normalized fines fraction")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    (out / "plots").mkdir(exist_ok=True)
+    fig.savefig(out / "plots" / "sweep_outlet.png", dpi=90)
+    plt.close(fig)
+
+
+def active_depth_scaling(depth, speed_key: str, out: Path) -> Dict[str, object]:
+    """Mid-chord active depth against rotation speed: the fitted power law h ~ omega^n, and h/d against
+    the filled drum's flow-rate number Q' (eq. 3.2, 3.6) beside the MiDi h/d ~ Q'^(1/2) (eq. 3.1) and
+    the Felix et al. h ~ omega^0.25 the thesis uses for this drum, each with its prefactor fitted."""
+    import numpy as np
+
+    from .postprocess.tumbler import flow_rate_number, segmental_angle
+
+    omegas = [abs(float(r[speed_key])) for _, r in depth]
+    h = [r["h_0.5L"] for _, r in depth]
+    fit = power_law(omegas, h)
+    case = depth[0][0].case
+    g = case.scene.geometry
+    result: Dict[str, object] = {"omega": omegas, "h_mid_chord": h, "power_law_omega": fit}
+    if case.scene.family == "drum":
+        alpha = segmental_angle(g.fill_fraction)
+        d = case.material.diameter
+        q = [flow_rate_number(w, g.diameter, d, alpha, case.physics.gravity) for w in omegas]
+        hd = np.array(h) / d
+        result.update({"segmental_angle": alpha, "Q_prime": q, "h_over_d": hd.tolist()})
+        for name, n in (("midi_k", 0.5), ("felix_k", 0.25)):
+            result[name] = float(np.exp(np.mean(np.log(hd) - n * np.log(q))))     # h/d = k Q'^n, log LSQ
+        _plot_depth(q, hd, fit, result, out)
+    return result
+
+
+def _plot_depth(q, hd, fit, result, out: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    q = np.asarray(q)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    label = "granflow, mid-chord" + (f" (h ~ omega^{fit['exponent']:.2f})" if fit else "")
+    ax.loglog(q, hd, "o", label=label)
+    qs = np.geomspace(q.min() / 1.5, q.max() * 1.5, 50)
+    ax.loglog(qs, result["midi_k"] * qs ** 0.5, "--", label="MiDi h/d = k Q'^0.5 (eq. 3.1, 3.6)")
+    ax.loglog(qs, result["felix_k"] * qs ** 0.25, ":", label="Felix et al. n = 0.25")
+    ax.set_xlabel(f"Q' (filling correction, alpha = {result['segmental_angle']:.2f} rad)")
+    ax.set_ylabel("mid-chord active depth h/d")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    (out / "plots").mkdir(exist_ok=True)
+    fig.savefig(out / "plots" / "active_depth.png", dpi=90)
+    plt.close(fig)
+
+
+def sweep(case_files: Sequence[str], vary: Sequence[str], common: Sequence[str], out: Path, jobs: int = 1) -> int:
+    members = plan(case_files, vary, common, out)      # validates everything first
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"granflow sweep: {len(members)} runs in {out}", flush=True)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = {pool.submit(run_member, m): m for m in members}
+        for fut in concurrent.futures.as_completed(futures):
+            m = futures[fut]
+            print(f"  {m.folder.name}: exit {fut.result()}", flush=True)
+    result = write_results(members, out)
+    failed = [r["run"] for r in result["runs"] if r.get("status") != "completed"]
+    print(f"granflow sweep: {len(members) - len(failed)} of {len(members)} completed; table {out / 'sweep.csv'}")
+    return 0 if not failed else 1
