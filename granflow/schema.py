@@ -340,7 +340,12 @@ SOLVER: Dict[str, Any] = {
     "theta_floor": F(-0.5, "m^2/s^2", "a step whose theta falls below this where granular is rejected: the "
                      "cold static bed drifts slightly below 0 (harmless: eta is at its cap below theta_min), a "
                      "broken state runs to -1e5", lt=0, source="assumption: measured drift -0.05 at 1.2 rad/s"),
-    "fraction_tolerance": F(0.05, "-", "a step whose omega leaves [-tol, 1 + tol] is rejected", gt=0),
+    "fraction_tolerance": F(0.05, "-", "a step whose omega leaves [-tol, 1 + tol] in the bed (phi >= 0.9) is "
+                            "rejected", gt=0),
+    "fines_volume_bound": F(0.5, "-", "a step whose fines volume fraction c = phi omega leaves [-bound, 1 + bound] "
+                            "anywhere is rejected (a blow-up); the interface's small undershoots are reported", gt=0,
+                            source="assumption: a silo's interface reaching the outlet undershot c to -0.05 "
+                                   "while the bed stayed bounded (measured)"),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "

@@ -140,7 +140,9 @@ class Run:
         if "fines" in self.model.index:
             lo, hi = self.omega_range()
             c_lo, c_hi = self.field_range("fines")
-            if min(lo, c_lo) < -self.omega_tolerance or max(hi, c_hi) > 1 + self.omega_tolerance:
+            c_bound = self.case.solver.fines_volume_bound
+            if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance or c_lo < -c_bound \
+                    or c_hi > 1 + c_bound:
                 return (f"a fines fraction outside [0, 1] (omega {lo:.3g} to {hi:.3g} in the bed, "
                         f"c {c_lo:.3g} to {c_hi:.3g})")
         if "u" in self.model.index and "p" in self.model.index:
@@ -164,7 +166,7 @@ class Run:
         volume0 = self.granular_volume()
         has_fines = "fines" in m.index
         fines0 = self.fines_volume() if has_fines else None
-        omega_seen = [math.inf, -math.inf]
+        omega_seen, c_seen = [math.inf, -math.inf], [math.inf, -math.inf]
         t, step, history, dt_prev, next_output = 0.0, 0, 0, None, 0.0
         newton_total, rejected_total = 0, 0
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
@@ -250,6 +252,8 @@ class Run:
                 if has_fines:
                     lo, hi = self.omega_range()
                     omega_seen = [min(omega_seen[0], lo), max(omega_seen[1], hi)]
+                    c_lo, c_hi = self.field_range("fines")
+                    c_seen = [min(c_seen[0], c_lo), max(c_seen[1], c_hi)]
                 th = self.field_range("theta")
                 steplog.add({"step": step, "t": t, "dt": dt, "newton_iterations": result.iterations,
                              "rejected_before": rejected_here, "max_speed": self.max_speed(),
@@ -332,6 +336,7 @@ class Run:
             fines = self.fines_volume()
             summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}
             summary["omega_granular"] = {"min": omega_seen[0], "max": omega_seen[1]}
+            summary["fines_volume_fraction"] = {"min": c_seen[0], "max": c_seen[1]}
         write_summary(self.run_dir / "summary.json", rank, summary)
         if status != "completed":
             self.log(f"granflow: run failed: {message}. Last good state: {self.run_dir / 'checkpoint'}")

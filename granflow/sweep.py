@@ -216,15 +216,18 @@ def _plot_depth(q, hd, fit, result, out: Path) -> None:
     plt.close(fig)
 
 
+def run_members(members: List[Member], jobs: int = 1) -> None:
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = {pool.submit(run_member, m): m for m in members}
+        for fut in concurrent.futures.as_completed(futures):
+            print(f"  {futures[fut].folder.name}: exit {fut.result()}", flush=True)
+
+
 def sweep(case_files: Sequence[str], vary: Sequence[str], common: Sequence[str], out: Path, jobs: int = 1) -> int:
     members = plan(case_files, vary, common, out)      # validates everything first
     out.mkdir(parents=True, exist_ok=True)
     print(f"granflow sweep: {len(members)} runs in {out}", flush=True)
-    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(run_member, m): m for m in members}
-        for fut in concurrent.futures.as_completed(futures):
-            m = futures[fut]
-            print(f"  {m.folder.name}: exit {fut.result()}", flush=True)
+    run_members(members, jobs)
     result = write_results(members, out)
     failed = [r["run"] for r in result["runs"] if r.get("status") != "completed"]
     print(f"granflow sweep: {len(members) - len(failed)} of {len(members)} completed; table {out / 'sweep.csv'}")
