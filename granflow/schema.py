@@ -256,8 +256,10 @@ SEGREGATION: Dict[str, Param] = {
                        "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
                        source="benchmarks/segregation_shocks: 0.5 at Courant <= 1 is the smallest bounded "
                               "error per second (0.25 overshoots, 1 doubles the error)"),
-    "crosswind_factor": F(0.0, "-", "crosswind diffusion c_cw h |u| (I - u u/|u|^2) of the fines (0 = none)",
-                          ge=0, source="assumption: measure its effect (silo outlet undershoot)"),
+    "crosswind_factor": F(0.1, "-", "crosswind diffusion c_cw h |u| (I - u u/|u|^2) of the fines (0 = none)",
+                          ge=0, source="measured (default funnel silo): without it omega undershot to -0.05 at the "
+                                       "outlet at 68 % discharged; 0.03 gave -0.0496, 0.1 -0.02; the samples' "
+                                       "curve moved by NRMSE 0.2 % (0 vs 0.03) and 0.5 % (0.03 vs 0.1)"),
     "phase_floor": F(0.05, "-", "omega = c/sqrt(phi^2 + floor^2), clamped to [0, 1], from the fines volume "
                      "fraction c (0.1 % low where granular)", gt=0,
                      source="assumption: 1e-3 let noise in the air's c blow up (measured)"),
@@ -304,6 +306,10 @@ OPERATION: Dict[str, Param] = {
                             "drives a still rigid bed); 0.5 s is short against the discharge"),
     "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the initial mass discharged", gt=0,
                        le=1),
+    "stall_fraction": F(0.02, "-", "silos: stop when, after the ramp, the granular outflow falls below this "
+                        "fraction of the discharge rate (the imposed outlet then draws only air)", ge=0, lt=1,
+                        source="measured: the default funnel silo's outflow fell to 2 % at 89.7 % discharged "
+                               "and to 0.3 % at 90 %; 20 s later an air jet ran away at the hopper wall"),
 }
 
 TIME: Dict[str, Param] = {
@@ -334,7 +340,10 @@ OUTPUT: Dict[str, Any] = {
 SOLVER: Dict[str, Any] = {
     "quadrature_degree": I(4, "-", "quadrature degree of the nonlinear forms", gt=0,
                            source="solver-notes.md: automatic degree was 3.2x slower"),
-    "nitsche_penalty": F(20.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0),
+    "nitsche_penalty": F(1000.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0,
+                         source="measured: with 20 the wall leaked where a silo's outlet flow turns (eta ~ 10 Pa s "
+                                "under p ~ 5 kPa), phi fell to 0.8 at the outlet corner and Newton stalled at "
+                                "t = 0.16 s; 1000 keeps phi = 1 there"),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "theta_floor": F(-0.5, "m^2/s^2", "a step whose theta falls below this where granular is rejected: the "

@@ -191,6 +191,7 @@ class Run:
             if state is not None and "outlet" in state:
                 outlet.restore(state["outlet"])
             fines_inside0 = depth * fines0 if has_fines else None
+            imposed_rate = discharge_rate(case, self.scene.outline.axisymmetric)
             stagnant = {}
         writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{step}.xdmf"),
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
@@ -199,7 +200,7 @@ class Run:
         t_end = case.time.end_time
         h = m.ctx.h_min
         last_checkpoint = wallclock.time()
-        status, message, failure = "completed", "reached the end time", None
+        status, message, failure, stop_reason = "completed", "reached the end time", None, "end_time"
         dts, its_list = [], []
         volume = volume0
 
@@ -259,18 +260,21 @@ class Run:
                              "rejected_before": rejected_here, "max_speed": self.max_speed(),
                              "theta_min": th[0], "theta_max": th[1], "granular_volume": volume,
                              "wall_time": wallclock.time() - self.wall0})
-                discharged_enough = False
+                discharged_enough = stalled = False
                 if outlet is not None:
                     phi_now = m.ctx.now["phi"]
-                    outlet.add(t, dt, depth * m.outlet_flux(phi_now),
+                    granular_rate = depth * m.outlet_flux(phi_now)
+                    outlet.add(t, dt, granular_rate,
                                depth * m.outlet_flux(m.ctx.now["fines"]) if has_fines else float("nan"),
                                depth * volume, depth * self.fines_volume() if has_fines else float("nan"),
                                a0=float(m.ctx.ddt.a0.value), a2=float(m.ctx.ddt.a2.value))
                     discharged_enough = outlet.fraction_discharged >= case.operation.stop_fraction
+                    stalled = t > case.operation.outlet_ramp and \
+                        granular_rate < case.operation.stall_fraction * imposed_rate
                     for mark in STAGNANT_MARKS:
                         if mark not in stagnant and outlet.fraction_discharged >= mark:
                             stagnant[mark] = self.stagnant_fraction()
-                if t >= next_output * (1 - 1e-9) or finished(t, t_end) or discharged_enough:
+                if t >= next_output * (1 - 1e-9) or finished(t, t_end) or discharged_enough or stalled:
                     writer.write(t)
                     while next_output <= t * (1 + 1e-9):
                         next_output += case.output.interval
@@ -282,23 +286,31 @@ class Run:
                 if discharged_enough:
                     message = (f"discharged {outlet.fraction_discharged:.3f} of the initial granular volume "
                                f"(operation.stop_fraction = {case.operation.stop_fraction:g})")
+                    stop_reason = "stop_fraction"
+                    break
+                if stalled:
+                    message = (f"discharge stalled at {outlet.fraction_discharged:.3f} discharged: the granular "
+                               f"outflow fell to {granular_rate / imposed_rate:.1%} of the discharge rate "
+                               f"(operation.stall_fraction = {case.operation.stall_fraction:g}); the outlet "
+                               f"draws air")
+                    stop_reason = "stalled"
                     break
         except StepFailure as exc:
-            status = "failed"
+            status, stop_reason = "failed", "failed"
             hot = self.solver.residual_hotspot() if failure else {}
             message = (f"{exc}: SNES {failure['reason']} after {failure['iterations']} iterations at "
                        f"t = {failure['time']:.6g} s; largest residual in {hot.get('field')} at "
                        f"x = {hot.get('x')}" if failure else str(exc))
             m.w.x.array[:] = m.w_n.x.array
         except FloatingPointError as exc:
-            status, message = "failed", str(exc)
+            status, message, stop_reason = "failed", str(exc), "failed"
         save_checkpoint()
         writer.close()
         steplog.close()
         self.solver.close()
         self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {rejected_total} rejected)")
         summary = {
-            "status": status, "message": message, "case": case.name, "time": t, "end_time": t_end,
+            "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t, "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
             "ranks": self.comm.size, "blocks": m.blocks, "steps": step, "rejected_steps": rejected_total,
             "newton_iterations_total": newton_total,

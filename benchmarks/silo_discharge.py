@@ -1,0 +1,88 @@
+"""Speed against error of a full short-silo discharge (issue 5).
+
+cases/silo_funnel.yaml and silo_mass.yaml on three meshes (bulk and outlet sizes scaled together) and two
+largest steps (time.dt_max): wall time, cells, steps, Newton iterations, discharged fraction, balances,
+regime metrics, and the NRMSE of the samples' normalized fines fraction against the finest run (finest
+mesh, smallest step). Writes results/silo_discharge.{csv,json,png}.
+
+    .venv/bin/python benchmarks/silo_discharge.py [--jobs 2] [--scales 1.5 1 0.75] [--dt-max 0.05 0.0125]
+"""
+import argparse
+import json
+from pathlib import Path
+
+from _results import OUT, write_table
+
+from granflow.postprocess.silo import nrmse, samples_of
+from granflow.sweep import plan, run_members
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = ("silo_funnel", "silo_mass")
+
+
+def members(scales, dts):
+    out = OUT / "silos"
+    result = []
+    for name in CASES:
+        case_file = str(ROOT / "cases" / f"{name}.yaml")
+        base = plan([case_file], [], [], out)[0].case.scene.mesh
+        for s in scales:
+            for dt in dts:
+                sets = [f"scene.mesh.size={base.size * s:.6g}", f"scene.mesh.outlet_size={base.outlet_size * s:.6g}",
+                        f"time.dt_max={dt}"]
+                m = plan([case_file], [], sets, out)[0]
+                m.folder = out / f"{name}__scale-{s:g}__dtmax-{dt:g}"
+                m.values = {"mesh_scale": s, "dt_max": dt}
+                result.append((name, s, dt, m))
+    return result
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--scales", type=float, nargs="+", default=[1.5, 1.0, 0.75])
+    ap.add_argument("--dt-max", type=float, nargs="+", default=[0.05, 0.0125])
+    args = ap.parse_args()
+    plan_ = members(args.scales, args.dt_max)
+    run_members([m for *_, m in plan_], args.jobs)
+    rows = []
+    for name in CASES:
+        sel = [(s, dt, m) for n, s, dt, m in plan_ if n == name]
+        ref = min(sel, key=lambda r: (r[0], r[1]))[2]
+        ref_samples = samples_of(ref.folder)
+        for s, dt, m in sel:
+            summ = json.loads((m.folder / "summary.json").read_text()) if (m.folder / "summary.json").is_file() else {}
+            samples = samples_of(m.folder)
+            err = None
+            if samples and ref_samples and m is not ref:
+                err = nrmse([r["fraction_discharged"] for r in samples], [r["normalized_fines_fraction"] for r in samples],
+                            [r["fraction_discharged"] for r in ref_samples],
+                            [r["normalized_fines_fraction"] for r in ref_samples])
+            row = {"case": name, "mesh_scale": s, "dt_max": dt, "status": summ.get("status"),
+                   "cells": summ.get("cells"), "wall_time": summ.get("wall_time"), "steps": summ.get("steps"),
+                   "rejected_steps": summ.get("rejected_steps"),
+                   "newton_mean": summ.get("newton_iterations_per_step", {}).get("mean"),
+                   "fraction_discharged": summ.get("fraction_discharged"), "flow_regime": summ.get("flow_regime"),
+                   "stagnant_at_0.3": summ.get("stagnant_fraction", {}).get("0.3"),
+                   "granular_balance_error": summ.get("granular_balance", {}).get("relative_error"),
+                   "fines_balance_error": summ.get("fines_balance", {}).get("relative_error"),
+                   "mixing_index": summ.get("mixing_index"), "nrmse_to_finest": err}
+            rows.append(row)
+            print(row, flush=True)
+    write_table("silo_discharge", rows, {"reference": "finest mesh, smallest dt_max of each case"})
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name in CASES:
+        sel = [r for r in rows if r["case"] == name and r["nrmse_to_finest"] is not None and r["wall_time"]]
+        ax.plot([r["wall_time"] / 60 for r in sel], [r["nrmse_to_finest"] for r in sel], "o", label=name)
+    ax.set_xlabel("wall time [min]")
+    ax.set_ylabel("NRMSE to the finest run")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(OUT / "silo_discharge.png", dpi=100)
+
+
+if __name__ == "__main__":
+    main()
