@@ -13,8 +13,7 @@ material:
   theta_star: 12.0       # thesis table 3.1
   eta0: 4.0              # thesis table 3.1
   k0: 4.0                # thesis table 3.1
-  slip_ratio: 20.0       # assumption: thesis table 3.1 gives 4; with 4 the granular film left on the wall at the
-                         # receding contact line ran away at t = 7.7 s (measured); 20 keeps the contact line mobile
+  slip_ratio: 4.0        # thesis table 3.1
 physics:
   segregation: false     # kinematic run: no omega field
 operation:
