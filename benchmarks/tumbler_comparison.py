@@ -1,7 +1,7 @@
 """The thesis's tumbler comparison (issue 6): drum, SDC and ADC at 0.3 rad/s, and the drum's mid-chord
 active depth against the rotation speed.
 
-1. `granflow sweep` of cases/drum.yaml, sdc.yaml, adc.yaml over two revolutions (t = 4 pi/omega): h/d at
+1. `granflow sweep` of cases/drum.yaml, sdc.yaml, adc.yaml as they stand (60 s, the thesis's): h/d at
    0.2L/0.5L/0.8L, M_p and A_a/A_0 averaged over the run's last two revolutions (report.json), beside the
    thesis's table 3.3, M_p = 16, 19, 24 and the drum's "about one third" (data/thesis_tumblers.csv).
 2. `granflow sweep` of the drum over omega = 0.3, 0.6, 0.9, 1.2 rad/s (two revolutions each): the fitted
@@ -32,7 +32,7 @@ def thesis_values():
 
 def tumblers(jobs, extra):
     out = OUT / "tumblers"
-    common = [f"time.end_time={4 * math.pi / 0.3}", f"output.interval={2 * math.pi / 0.3 / 20}"] + extra
+    common = list(extra)
     cases = [str(ROOT / "cases" / f"{n}.yaml") for n in ("drum", "sdc", "adc")]
     sweep(cases, [], common, out, jobs)
     thesis = thesis_values()

@@ -14,6 +14,8 @@ scene:
     outlet_size: 0.0015        # assumption: resolves the outlet shear zone
     transition: 0.03           # assumption
 material:
+  air_viscosity: 1.0e-3        # assumption: the end of a discharge drove air at 1.8e-5 Pa s to 20 m/s (measured);
+                               # 1e-3 moved the funnel outlet curve by NRMSE 0.03 %
   density: 1450.0              # thesis table 5.1
   diameter: 1.7e-3             # assumption: mass-weighted mean of d_c and d_f at omega0 = 0.2
   fine_diameter: 1.16e-3       # thesis table 5.1 (size ratio 1.9)

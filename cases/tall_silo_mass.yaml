@@ -14,6 +14,8 @@ scene:
     outlet_size: 0.003         # assumption
     transition: 0.05           # assumption
 material:
+  air_viscosity: 1.0e-3        # assumption: the end of a discharge drove air at 1.8e-5 Pa s to 20 m/s (measured);
+                               # 1e-3 moved the funnel outlet curve by NRMSE 0.03 %
   density: 600.0               # thesis table 5.1
   diameter: 1.0e-3             # assumption: replaced by the local mixture diameter
   fine_diameter: 0.605e-3      # thesis table 5.1
