@@ -340,6 +340,9 @@ OUTPUT: Dict[str, Any] = {
 SOLVER: Dict[str, Any] = {
     "quadrature_degree": I(4, "-", "quadrature degree of the nonlinear forms", gt=0,
                            source="solver-notes.md: automatic degree was 3.2x slower"),
+    "coupling": S("monolithic", "monolithic: one SNES for all active blocks; split: the flow blocks, then "
+                  "the segregation block (c lagged in the flow step), each with its own SNES",
+                  choices=("monolithic", "split"), source="benchmarks/segregation_coupling.py: speed and error"),
     "nitsche_penalty": F(1000.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0,
                          source="measured: with 20 the wall leaked where a silo's outlet flow turns (eta ~ 10 Pa s "
                                 "under p ~ 5 kPa), phi fell to 0.8 at the outlet corner and Newton stalled at "

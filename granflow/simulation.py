@@ -55,7 +55,11 @@ class Run:
         self.wall0 = wallclock.time()
         self.model = model if model is not None else Model(case, build_mesh(case, comm, mesh_cache))
         self.scene = self.model.scene
-        self.solver = NonlinearSolver(self.model, case)
+        if case.solver.coupling == "split" and "fines" in self.model.fields and len(self.model.fields) > 1:
+            from .coupling import SplitSolver
+            self.solver = SplitSolver(self.model, case)
+        else:
+            self.solver = NonlinearSolver(self.model, case)
         self.controller = StepController.from_case(case.time)
         m = self.model
         self.phi_volume = ufl.as_ufl(m.ctx.now["phi"]) if "phi" in m.ctx.now else None

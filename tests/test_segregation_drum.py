@@ -30,3 +30,28 @@ def test_drum_develops_a_radial_core(tmp_path):
     print(m)
     assert np.isfinite(m["core_omega"]) and np.isfinite(m["surface_omega"])
     assert m["core_omega"] > OMEGA0 > m["surface_omega"]
+
+
+def test_split_coupling_equals_monolithic_when_the_flow_ignores_the_fines(tmp_path):
+    """solver.coupling = split solves the flow blocks, then the fines. Without material.mixture_diameter the
+    flow does not depend on c, so the split answer is the monolithic one to solver tolerance; the fines
+    volume is conserved either way."""
+    from test_run_cli import COARSE_DRUM, last_fields
+
+    fields = {}
+    for coupling in ("monolithic", "split"):
+        out = tmp_path / coupling
+        run_cli(["run", CASES / "drum.yaml", "--out", out, "--set", "time.end_time=0.3",
+                 "--set", "physics.segregation=true", "--set", "material.fine_diameter=0.45e-3",
+                 "--set", "material.coarse_diameter=0.9e-3", "--set", f"solver.coupling={coupling}"]
+                + COARSE_DRUM, cwd=tmp_path)
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["status"] == "completed" and summary["steps"] == 30
+        assert abs(summary["fines_volume"]["relative_error"]) < 1e-10
+        fields[coupling] = last_fields(out)
+    for name in ("u", "phi", "fines"):
+        a, b = fields["monolithic"][name], fields["split"][name]
+        x = np.array([a[k] for k in a])
+        y = np.array([b[k] for k in a])
+        print(name, np.max(np.abs(x - y)) / np.max(np.abs(x)))
+        assert np.max(np.abs(x - y)) <= 1e-4 * np.max(np.abs(x)), name     # Newton stops at atol 1e-6

@@ -52,7 +52,8 @@ class Model:
     """The discrete problem: space W, states w (new), w_n, w_nm1, residual F and Jacobian J, bcs."""
 
     def __init__(self, case, scene, imposed: Optional[Dict[str, object]] = None, extra=None):
-        """imposed: fields given instead of solved for (name -> UFL expression); extra: a callable
+        """imposed: fields given instead of solved for (name -> UFL expression or Function, or a tuple
+        (now, previous, older) of them); extra: a callable
         ctx -> form added to the residual (manufactured sources in verification)."""
         self.case, self.scene = case, scene
         mesh = scene.mesh
@@ -88,7 +89,8 @@ class Model:
             ctx.now[f], ctx.prev[f], ctx.older[f], ctx.tests[f] = a, b, c, t
             ctx.unknown.add(f)
         for f, value in imposed.items():
-            ctx.now[f] = ctx.prev[f] = ctx.older[f] = value
+            # a value, or (now, previous, older) when the imposed field has a history (split coupling)
+            ctx.now[f], ctx.prev[f], ctx.older[f] = value if isinstance(value, tuple) else (value,) * 3
         self.mixture = Mixture(ctx)
 
         F = 0

@@ -43,7 +43,7 @@ def residual(ctx, mix):
     v_s = percolation_velocity(seg.percolation.law, mix.shear, omega, mat.fine_diameter, mat.coarse_diameter,
                                case.physics.gravity, seg.percolation)
     flux = u * c + mix.phi * omega * v_s * g_hat                                         # (S2)
-    if "phi" in ctx.now and "phi" in ctx.unknown:
+    if "phi" in ctx.now and ctx.case.physics.interface:     # the level set's own operator moves phi
         flux += interface.reinitialisation_flux(ctx, c)
     D = ctx.const(seg.diffusivity)
     # Streamline-upwind diffusion c h (u u/|u| + v_s g g): along the two transport directions only, so
