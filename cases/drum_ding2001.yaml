@@ -16,3 +16,6 @@ operation:
   rotation_speed: 0.17     # thesis table 3.2
 time:
   end_time: 60.0           # thesis 3.2
+output:
+  profile_fractions: [0.2, 0.5, 0.62, 0.8]   # thesis 3.2: Ding et al. measured the profile at 0.62 L
+  # data: ding2001_profile.csv   # a measured profile (columns fraction, depth, u_parallel; '#' source line)

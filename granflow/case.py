@@ -221,10 +221,21 @@ def _check_value(source: str, path: str, value: Any, p: Param, given: bool = Tru
         if not isinstance(value, dict):
             raise bad
         return dict(value)
+    elif p.kind == "floats":
+        if not isinstance(value, list) or not value or \
+                not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            raise bad
+        for v in value:
+            _check_range(source, path, float(v), p)
+        return [float(v) for v in value]
+    _check_range(source, path, value, p)
+    return value
+
+
+def _check_range(source: str, path: str, value: Any, p: Param) -> None:
     if p.gt is not None and not value > p.gt or p.ge is not None and not value >= p.ge \
             or p.lt is not None and not value < p.lt or p.le is not None and not value <= p.le:
         raise CaseError(source, path, f"value {value!r} out of range; allowed: {p.allowed()}")
-    return value
 
 
 # --------------------------------------------------------------------------------------------------
@@ -293,6 +304,13 @@ def _cross_checks(case: Case, source: str) -> None:
             data = Path(source).parent / data
         if not data.is_file():
             fail("output.data", f"no such file {case.output.data!r}")
+        from .postprocess.measured import read_columns
+        columns = (("fraction_discharged", "normalized_fines_fraction") if case.is_silo
+                   else ("fraction", "depth", "u_parallel"))
+        try:
+            read_columns(data, columns)
+        except (KeyError, ValueError) as exc:
+            fail("output.data", str(exc).strip("'\""))
         case.output["data"] = str(data)
 
 

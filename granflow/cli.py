@@ -134,7 +134,7 @@ def _report(run_dir: Path) -> int:
         return 2
     try:
         summary = tumbler_report(run_dir)
-    except ValueError as exc:
+    except (ValueError, KeyError) as exc:
         print(f"granflow: report: {exc}", file=sys.stderr)
         return 2
     print(json.dumps(summary, indent=2))

@@ -57,7 +57,7 @@ class Param:
         if self.le is not None:
             parts.append(f"<= {self.le:g}")
         kind = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
-                "mapping": "a mapping of key: value"}.get(self.kind, self.kind)
+                "mapping": "a mapping of key: value", "floats": "a list of numbers"}.get(self.kind, self.kind)
         text = kind + (" " + " and ".join(parts) if parts else "")
         if self.optional:
             text += " (or null)"
@@ -334,7 +334,11 @@ OUTPUT: Dict[str, Any] = {
                  source="thesis 5.4.1"),
     "sample_volume": F(55e-6, "m^3", "silos: volume of one outlet sample", gt=0,
                        source="thesis 5.4.1"),
-    "data": S(None, "CSV of measured points to overlay and compare with", optional=True),
+    "data": S(None, "CSV of measured points to overlay and compare with ('#' header naming the source): silos "
+              "fraction_discharged, normalized_fines_fraction; tumblers fraction, depth, u_parallel (a lab-frame "
+              "profile along the surface normal at that chord fraction)", optional=True),
+    "profile_fractions": Param("floats", [0.2, 0.5, 0.8], "-", "tumblers: chord fractions of the reported "
+                               "velocity profiles and active depths", gt=0, lt=1, source="thesis table 3.3"),
 }
 
 SOLVER: Dict[str, Any] = {

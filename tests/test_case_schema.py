@@ -54,6 +54,10 @@ scene:
 
 # (name, YAML text or None for a missing file, overrides, key path expected in the message, words)
 MALFORMED = [
+    ("profile_fraction_out_of_range", DRUM + "output: {profile_fractions: [0.5, 1.2]}\n", [], "output.profile_fractions",
+     "< 1"),
+    ("profile_fractions_not_numbers", DRUM + "output: {profile_fractions: [mid]}\n", [], "output.profile_fractions",
+     "a list of numbers"),
     ("unknown_top_key", DRUM + "materail: {density: 1500}\n", [], "materail", "did you mean 'material'"),
     ("unknown_nested_key", DRUM + "material: {densty: 1500}\n", [], "material.densty", "material.density"),
     ("wrong_type", DRUM + "material: {density: heavy}\n", [], "material.density", "a number"),

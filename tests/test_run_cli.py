@@ -101,3 +101,23 @@ def test_drum_yields_and_flows_down_slope(tmp_path):
     assert report["mean_speed"] > 0 and 0 < report["h_over_d_0.5L"] < 100
     assert (out / "tumbler.csv").is_file() and (out / "profiles.csv").is_file()
     assert (out / "plots" / "tumbler.png").is_file()
+
+
+def test_tumbler_report_compares_a_profile_data_file(tmp_path):
+    """A profile CSV named by output.data is checked before the run (columns, source line) and compared in
+    the report at its chord fraction. The file here is synthetic (a mechanism test, not a measurement)."""
+    data = tmp_path / "profile.csv"
+    data.write_text("# synthetic profile for a test, not a measurement\nfraction,depth,u_parallel\n"
+                    "0.62,0.0,0.01\n0.62,0.01,0.0\n0.62,0.02,-0.005\n")
+    out = drum_run(tmp_path, "ding_like", 0.1, extra=["--set", f"output.data={data}",
+                                                      "--set", "output.profile_fractions=[0.5, 0.62]"])
+    report = json.loads((out / "report.json").read_text())
+    comparison = report["data_comparison"][0]
+    assert comparison["fraction"] == 0.62 and comparison["points"] == 3
+    assert np.isfinite(comparison["nrmse"]) and comparison["source"].startswith("synthetic")
+    assert (out / "plots" / "profile_data.png").is_file()
+    assert "h_0.62L" in report["averages"]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("# synthetic\nfraction,depth\n0.62,0.0\n")
+    proc = run_cli(["check", CASES / "drum.yaml", "--set", f"output.data={bad}"], cwd=tmp_path, check=False)
+    assert proc.returncode == 2 and "output.data" in proc.stderr and "u_parallel" in proc.stderr

@@ -12,10 +12,9 @@ import numpy as np
 
 from ..case import load_case
 from .fields import FieldSeries
+from .measured import read_columns
 from .tumbler import (active_layer, chord_profile, inertial_regime, main_surface, mixing_potential,
                       to_lab, active_depth)
-
-FRACTIONS = (0.2, 0.5, 0.8)
 
 
 def tumbler_report(run_dir: Path) -> Dict[str, object]:
@@ -24,6 +23,10 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     if not case.is_tumbler:
         raise ValueError(f"{run_dir}: the tumbler report needs a tumbler run (family {case.scene.family})")
     omega, d = case.operation.rotation_speed, case.material.diameter
+    measured = None
+    if case.output.data is not None:
+        measured, source = read_columns(Path(case.output.data), ("fraction", "depth", "u_parallel"))
+    fractions = sorted(set(case.output.profile_fractions) | set(measured["fraction"] if measured else []))
     series = FieldSeries(run_dir)
     rows: List[Dict[str, float]] = []
     profiles: List[Dict[str, float]] = []
@@ -41,7 +44,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
                "mean_theta": layer.get("mean_theta", math.nan), "mean_speed": layer["mean_speed"],
                "mean_inertial_number": layer.get("mean_inertial_number", math.nan)}
         row["mixing_potential"] = mixing_potential(row["active_fraction"], row["mean_theta"], row["mean_speed"])
-        for f in FRACTIONS:
+        for f in fractions:
             s, ux, depth = chord_profile(surface, xl, series.cells, lab["u_lab"], values["phi"], f)
             h = active_depth(s, ux)
             row[f"h_{f:g}L"] = h if h is not None else math.nan
@@ -58,9 +61,41 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
                "revolutions_simulated": t_end / period, "averages": averages,
                "inertial_regime": inertial_regime(averages["mean_inertial_number"])
                if not math.isnan(averages["mean_inertial_number"]) else None}
+    _plots(run_dir, rows, profiles, series, omega, fractions)
+    if measured is not None:
+        summary["data_comparison"] = _compare_profiles(run_dir, profiles, measured, source)
     (run_dir / "report.json").write_text(json.dumps(summary, indent=2))
-    _plots(run_dir, rows, profiles, series, omega)
     return summary
+
+
+def _compare_profiles(run_dir: Path, profiles, measured, source: str) -> List[Dict[str, object]]:
+    """At the last output time, each measured profile against the simulated one at its chord fraction:
+    NRMSE of u_parallel at the measured depths (RMS error over the mean |measured|), and a plot."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    last = max(p["t"] for p in profiles)
+    out = []
+    fig, ax = plt.subplots(figsize=(5, 5))
+    for f in sorted(set(measured["fraction"])):
+        sel = sorted((p for p in profiles if p["t"] == last and p["fraction"] == f), key=lambda p: p["depth"])
+        pts = [(z, u) for ff, z, u in zip(measured["fraction"], measured["depth"], measured["u_parallel"]) if ff == f]
+        z_m, u_m = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+        u_s = np.interp(z_m, [p["depth"] for p in sel], [p["u_parallel"] for p in sel]) if sel else np.nan * z_m
+        err = float(np.sqrt(np.mean((u_s - u_m) ** 2)) / np.mean(np.abs(u_m)))
+        out.append({"fraction": f, "points": len(pts), "nrmse": err, "time": last, "source": source})
+        ax.plot([p["u_parallel"] for p in sel], [-p["depth"] for p in sel], label=f"granflow {f:g} L")
+        ax.plot(u_m, -z_m, "s", label=f"measured {f:g} L")
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("u_x' [m/s] (down-slope > 0)")
+    ax.set_ylabel("-depth below the surface [m]")
+    ax.set_title(source[:60], fontsize=8)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(run_dir / "plots" / "profile_data.png", dpi=90)
+    plt.close(fig)
+    return out
 
 
 def _write_csv(path: Path, rows: List[Dict[str, float]]) -> None:
@@ -70,7 +105,7 @@ def _write_csv(path: Path, rows: List[Dict[str, float]]) -> None:
         w.writerows(rows)
 
 
-def _plots(run_dir: Path, rows, profiles, series, omega) -> None:
+def _plots(run_dir: Path, rows, profiles, series, omega, fractions) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -90,7 +125,7 @@ def _plots(run_dir: Path, rows, profiles, series, omega) -> None:
     plt.close(fig)
     last = rows[-1]["t"]
     fig, ax = plt.subplots(figsize=(5, 5))
-    for f in FRACTIONS:
+    for f in fractions:
         sel = [p for p in profiles if p["t"] == last and p["fraction"] == f]
         ax.plot([p["u_parallel"] for p in sel], [-p["depth"] for p in sel], label=f"{f:g} L")
     ax.axvline(0, color="k", lw=0.5)

@@ -9,6 +9,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .measured import read_columns
+
 
 def sample_variance(fractions: Sequence[float], omega0: float) -> float:
     """sigma^2 = sum (y_i - mu)^2 / N with mu the known (initial) fines fraction (eq. 4.1)."""
@@ -47,20 +49,9 @@ def sample_statistics(case, fractions: Sequence[float]) -> Dict[str, float]:
 
 
 def read_measured(path: Path) -> Tuple[List[float], List[float], str]:
-    """A data CSV: '#' header lines (the first names the source), then columns fraction_discharged and
-    normalized_fines_fraction."""
-    source, xs, ys = "", [], []
-    with open(path) as f:
-        lines = [line for line in f]
-    comments = [line[1:].strip() for line in lines if line.startswith("#")]
-    source = comments[0] if comments else ""
-    reader = csv.DictReader(line for line in lines if not line.startswith("#"))
-    for row in reader:
-        xs.append(float(row["fraction_discharged"]))
-        ys.append(float(row["normalized_fines_fraction"]))
-    if not source:
-        raise ValueError(f"{path}: the first header line must name the data's source")
-    return xs, ys, source
+    """A silo data CSV: columns fraction_discharged and normalized_fines_fraction (measured.py)."""
+    data, source = read_columns(path, ("fraction_discharged", "normalized_fines_fraction"))
+    return data["fraction_discharged"], data["normalized_fines_fraction"], source
 
 
 def nrmse(model_x: Sequence[float], model_y: Sequence[float], data_x: Sequence[float],
