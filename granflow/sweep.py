@@ -146,13 +146,10 @@ def write_results(members: List[Member], out: Path) -> Dict[str, object]:
 
 
 def _plot_outlet(members: List[Member], out: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from .postprocess.plots import pyplot, save
     from .postprocess.silo import samples_of
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = pyplot().subplots(figsize=(7, 4.5))
     for m in members:
         samples = samples_of(m.folder)
         if samples:
@@ -162,10 +159,7 @@ def _plot_outlet(members: List[Member], out: Path) -> None:
     ax.set_xlabel("fraction discharged")
     ax.set_ylabel("normalized fines fraction")
     ax.legend(fontsize=6)
-    fig.tight_layout()
-    (out / "plots").mkdir(exist_ok=True)
-    fig.savefig(out / "plots" / "sweep_outlet.png", dpi=90)
-    plt.close(fig)
+    save(fig, out, "sweep_outlet.png")
 
 
 def active_depth_scaling(depth, speed_key: str, out: Path) -> Dict[str, object]:
@@ -195,13 +189,12 @@ def active_depth_scaling(depth, speed_key: str, out: Path) -> Dict[str, object]:
 
 
 def _plot_depth(q, hd, fit, result, out: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
 
+    from .postprocess.plots import pyplot, save
+
     q = np.asarray(q)
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    fig, ax = pyplot().subplots(figsize=(5.5, 4))
     label = "granflow, mid-chord" + (f" (h ~ omega^{fit['exponent']:.2f})" if fit else "")
     ax.loglog(q, hd, "o", label=label)
     qs = np.geomspace(q.min() / 1.5, q.max() * 1.5, 50)
@@ -210,10 +203,7 @@ def _plot_depth(q, hd, fit, result, out: Path) -> None:
     ax.set_xlabel(f"Q' (filling correction, alpha = {result['segmental_angle']:.2f} rad)")
     ax.set_ylabel("mid-chord active depth h/d")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    (out / "plots").mkdir(exist_ok=True)
-    fig.savefig(out / "plots" / "active_depth.png", dpi=90)
-    plt.close(fig)
+    save(fig, out, "active_depth.png")
 
 
 def run_members(members: List[Member], jobs: int = 1) -> None:

@@ -71,13 +71,11 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
 def _compare_profiles(run_dir: Path, profiles, measured, source: str) -> List[Dict[str, object]]:
     """At the last output time, each measured profile against the simulated one at its chord fraction:
     NRMSE of u_parallel at the measured depths (RMS error over the mean |measured|), and a plot."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import pyplot, save
 
     last = max(p["t"] for p in profiles)
     out = []
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig, ax = pyplot().subplots(figsize=(5, 5))
     for f in sorted(set(measured["fraction"])):
         sel = sorted((p for p in profiles if p["t"] == last and p["fraction"] == f), key=lambda p: p["depth"])
         pts = [(z, u) for ff, z, u in zip(measured["fraction"], measured["depth"], measured["u_parallel"]) if ff == f]
@@ -87,14 +85,10 @@ def _compare_profiles(run_dir: Path, profiles, measured, source: str) -> List[Di
         out.append({"fraction": f, "points": len(pts), "nrmse": err, "time": last, "source": source})
         ax.plot([p["u_parallel"] for p in sel], [-p["depth"] for p in sel], label=f"granflow {f:g} L")
         ax.plot(u_m, -z_m, "s", label=f"measured {f:g} L")
-    ax.axvline(0, color="k", lw=0.5)
-    ax.set_xlabel("u_x' [m/s] (down-slope > 0)")
-    ax.set_ylabel("-depth below the surface [m]")
+    _label_profile_axes(ax)
     ax.set_title(source[:60], fontsize=8)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(run_dir / "plots" / "profile_data.png", dpi=90)
-    plt.close(fig)
+    save(fig, run_dir, "profile_data.png")
     return out
 
 
@@ -105,14 +99,18 @@ def _write_csv(path: Path, rows: List[Dict[str, float]]) -> None:
         w.writerows(rows)
 
 
+def _label_profile_axes(ax) -> None:
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("u_x' [m/s] (down-slope > 0)")
+    ax.set_ylabel("-depth below the surface [m]")
+
+
 def _plots(run_dir: Path, rows, profiles, series, omega, fractions) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import matplotlib.tri as mtri
 
-    out = run_dir / "plots"
-    out.mkdir(exist_ok=True)
+    from .plots import pyplot, save
+
+    plt = pyplot()
     t = [r["t"] for r in rows]
     fig, ax = plt.subplots(2, 2, figsize=(10, 7))
     for a, key, label in zip(ax.flat, ("active_fraction", "mean_theta", "mixing_potential", "angle_deg"),
@@ -120,22 +118,16 @@ def _plots(run_dir: Path, rows, profiles, series, omega, fractions) -> None:
         a.plot(t, [r[key] for r in rows], "o-", ms=3)
         a.set_xlabel("t [s]")
         a.set_ylabel(label)
-    fig.tight_layout()
-    fig.savefig(out / "tumbler.png", dpi=90)
-    plt.close(fig)
+    save(fig, run_dir, "tumbler.png")
     last = rows[-1]["t"]
     fig, ax = plt.subplots(figsize=(5, 5))
     for f in fractions:
         sel = [p for p in profiles if p["t"] == last and p["fraction"] == f]
         ax.plot([p["u_parallel"] for p in sel], [-p["depth"] for p in sel], label=f"{f:g} L")
-    ax.axvline(0, color="k", lw=0.5)
-    ax.set_xlabel("u_x' [m/s] (down-slope > 0)")
-    ax.set_ylabel("-depth below the surface [m]")
+    _label_profile_axes(ax)
     ax.legend()
     ax.set_title(f"t = {last:.2f} s (thesis fig. 3.6)")
-    fig.tight_layout()
-    fig.savefig(out / f"profiles_{last:.2f}.png", dpi=90)
-    plt.close(fig)
+    save(fig, run_dir, f"profiles_{last:.2f}.png")
     values = series.at(len(series.times) - 1)
     xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, last, omega)
     tri = mtri.Triangulation(xl[:, 0], xl[:, 1], series.cells)
@@ -148,6 +140,4 @@ def _plots(run_dir: Path, rows, profiles, series, omega, fractions) -> None:
     ax.quiver(xl[keep, 0], xl[keep, 1], vec["u_lab"][keep, 0], vec["u_lab"][keep, 1], color="w")
     ax.set_aspect("equal")
     ax.set_title(f"lab-frame velocity, t = {last:.2f} s (thesis fig. 3.4)")
-    fig.tight_layout()
-    fig.savefig(out / f"velocity_{last:.2f}.png", dpi=90)
-    plt.close(fig)
+    save(fig, run_dir, f"velocity_{last:.2f}.png")

@@ -74,15 +74,13 @@ def samples_of(run_dir: Path) -> List[Dict[str, float]]:
 def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
     """plots/outlet.png: normalized fines fraction of the samples (and of the stream) against fraction
     discharged, with measured points when a data CSV is given."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import pyplot, save
 
     run_dir = Path(run_dir)
     with open(run_dir / "outlet.csv") as f:
         log = list(csv.DictReader(f))
     samples = samples_of(run_dir)
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = pyplot().subplots(figsize=(6, 4))
     omega0 = None
     if samples:
         first = samples[0]
@@ -100,9 +98,4 @@ def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
     ax.set_xlabel("fraction discharged")
     ax.set_ylabel("normalized fines fraction")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    (run_dir / "plots").mkdir(exist_ok=True)
-    path = run_dir / "plots" / "outlet.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save(fig, run_dir, "outlet.png")
