@@ -363,6 +363,11 @@ SOLVER: Dict[str, Any] = {
                             source="assumption: a silo's interface reaching the outlet undershot c to -0.05 "
                                    "while the bed stayed bounded (measured)"),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
+    "min_iterations": I(1, "-", "Newton iterations every step takes even when the predictor already meets "
+                        "atol", ge=0,
+                        source="measured (coarse funnel silo to 91 %): with 0 the balances closed to 6.6e-4 "
+                               "(granular) and 6.0e-4 (fines), accepted predictors leaving their residual; with 1 "
+                               "to 1.5e-9 and 1.3e-7 for 12 % more wall time"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),

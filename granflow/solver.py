@@ -79,6 +79,7 @@ class NonlinearSolver:
         self.norm_scale = np.sqrt(n) * area / cells
         self.atol, self.rtol = float(merged["snes_atol"]), float(merged["snes_rtol"])
         self.max_it = int(merged["snes_max_it"])
+        self.min_it = case.solver.min_iterations
         self.update_tol = case.solver.update_tolerance
         sc = model.ctx.scales
         field_scale = {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length,
@@ -106,6 +107,8 @@ class NonlinearSolver:
             self.f0 = fnorm
         if not np.isfinite(fnorm):
             return reason.DIVERGED_FNORM_NAN
+        if it < self.min_it:
+            return reason.CONVERGED_ITERATING
         if fnorm / self.norm_scale < self.atol:
             return reason.CONVERGED_FNORM_ABS
         if it > 0 and fnorm < self.rtol * self.f0:
