@@ -1,11 +1,12 @@
 """Speed against error of a full short-silo discharge (issue 5).
 
-cases/silo_funnel.yaml and silo_mass.yaml on three meshes (bulk and outlet sizes scaled together) and two
-largest steps (time.dt_max): wall time, cells, steps, Newton iterations, discharged fraction, balances,
-regime metrics, and the NRMSE of the samples' normalized fines fraction against the finest run (finest
-mesh, smallest step). Writes results/silo_discharge.{csv,json,png}.
+cases/silo_funnel.yaml and silo_mass.yaml at mesh-scale:dt_max variants (bulk and outlet sizes scaled
+together; time.dt_max the largest step): wall time, cells, steps, Newton iterations, discharged fraction,
+balances, regime metrics, and the NRMSE of the samples' normalized fines fraction against the finest run
+(smallest scale, then smallest dt_max) and against the same mesh's smallest dt_max (the time-step error).
+Writes results/silo_discharge.{csv,json,png}.
 
-    .venv/bin/python benchmarks/silo_discharge.py [--jobs 2] [--scales 1.5 1 0.75] [--dt-max 0.05 0.0125]
+    .venv/bin/python benchmarks/silo_discharge.py [--jobs 2] [--variants 1.5:0.05 1:0.05 0.75:0.05 1:0.025]
 """
 import argparse
 import json
@@ -20,44 +21,47 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = ("silo_funnel", "silo_mass")
 
 
-def members(scales, dts):
+def members(variants):
     out = OUT / "silos"
     result = []
     for name in CASES:
         case_file = str(ROOT / "cases" / f"{name}.yaml")
         base = plan([case_file], [], [], out)[0].case.scene.mesh
-        for s in scales:
-            for dt in dts:
-                sets = [f"scene.mesh.size={base.size * s:.6g}", f"scene.mesh.outlet_size={base.outlet_size * s:.6g}",
-                        f"time.dt_max={dt}"]
-                m = plan([case_file], [], sets, out)[0]
-                m.folder = out / f"{name}__scale-{s:g}__dtmax-{dt:g}"
-                m.values = {"mesh_scale": s, "dt_max": dt}
-                result.append((name, s, dt, m))
+        for s, dt in variants:
+            sets = [f"scene.mesh.size={base.size * s:.6g}", f"scene.mesh.outlet_size={base.outlet_size * s:.6g}",
+                    f"time.dt_max={dt}"]
+            m = plan([case_file], [], sets, out)[0]
+            m.folder = out / f"{name}__scale-{s:g}__dtmax-{dt:g}"
+            m.values = {"mesh_scale": s, "dt_max": dt}
+            result.append((name, s, dt, m))
     return result
+
+
+def curve_error(member, reference):
+    """NRMSE of a member's samples' curve against the reference run's (None for the reference itself)."""
+    a, b = samples_of(member.folder), samples_of(reference.folder)
+    if member is reference or not a or not b:
+        return None
+    return nrmse([r["fraction_discharged"] for r in a], [r["normalized_fines_fraction"] for r in a],
+                 [r["fraction_discharged"] for r in b], [r["normalized_fines_fraction"] for r in b])
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--scales", type=float, nargs="+", default=[1.5, 1.0, 0.75])
-    ap.add_argument("--dt-max", type=float, nargs="+", default=[0.05, 0.0125])
+    ap.add_argument("--variants", nargs="+", default=["1.5:0.05", "1:0.05", "0.75:0.05", "1:0.025"],
+                    help="mesh scale:dt_max pairs")
     args = ap.parse_args()
-    plan_ = members(args.scales, args.dt_max)
+    plan_ = members([tuple(float(a) for a in v.split(":")) for v in args.variants])
     run_members([m for *_, m in plan_], args.jobs)
     rows = []
     for name in CASES:
         sel = [(s, dt, m) for n, s, dt, m in plan_ if n == name]
         ref = min(sel, key=lambda r: (r[0], r[1]))[2]
-        ref_samples = samples_of(ref.folder)
         for s, dt, m in sel:
             summ = json.loads((m.folder / "summary.json").read_text()) if (m.folder / "summary.json").is_file() else {}
-            samples = samples_of(m.folder)
-            err = None
-            if samples and ref_samples and m is not ref:
-                err = nrmse([r["fraction_discharged"] for r in samples], [r["normalized_fines_fraction"] for r in samples],
-                            [r["fraction_discharged"] for r in ref_samples],
-                            [r["normalized_fines_fraction"] for r in ref_samples])
+            same_mesh = min([r for r in sel if r[0] == s], key=lambda r: r[1])[2]
+            err, err_dt = curve_error(m, ref), curve_error(m, same_mesh)
             row = {"case": name, "mesh_scale": s, "dt_max": dt, "status": summ.get("status"),
                    "cells": summ.get("cells"), "wall_time": summ.get("wall_time"), "steps": summ.get("steps"),
                    "rejected_steps": summ.get("rejected_steps"),
@@ -66,7 +70,8 @@ def main():
                    "stagnant_at_0.3": summ.get("stagnant_fraction", {}).get("0.3"),
                    "granular_balance_error": summ.get("granular_balance", {}).get("relative_error"),
                    "fines_balance_error": summ.get("fines_balance", {}).get("relative_error"),
-                   "mixing_index": summ.get("mixing_index"), "nrmse_to_finest": err}
+                   "mixing_index": summ.get("mixing_index"), "nrmse_to_finest": err,
+                   "nrmse_to_smallest_dt": err_dt}
             rows.append(row)
             print(row, flush=True)
     write_table("silo_discharge", rows, {"reference": "finest mesh, smallest dt_max of each case"})
