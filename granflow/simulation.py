@@ -314,7 +314,8 @@ class Run:
         self.solver.close()
         self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {rejected_total} rejected)")
         summary = {
-            "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t, "end_time": t_end,
+            "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
+            "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
             "ranks": self.comm.size, "blocks": m.blocks, "steps": step, "rejected_steps": rejected_total,
             "newton_iterations_total": newton_total,

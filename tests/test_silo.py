@@ -50,11 +50,21 @@ def test_stop_fraction_and_samples(tmp_path):
     out = silo_run(tmp_path, "silo", 5.0, ["--set", "operation.stop_fraction=0.02",
                                            "--set", "output.sample_volume=5e-6"])
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "completed" and "discharged" in s["message"]
+    assert s["status"] == "completed" and "discharged" in s["message"] and s["stop_reason"] == "stop_fraction"
     assert 0.02 <= s["fraction_discharged"] < 0.03 and s["time"] < 5.0
     samples = rows(out / "samples.csv")
     assert len(samples) == int(s["granular_balance"]["discharged_mass"] / 1450.0 / 5e-6)
     assert all(0 < float(r["fines_fraction"]) < 1 for r in samples)
+
+
+def test_a_stalled_outflow_stops_the_run(tmp_path):
+    """Once the ramp is over, a granular outflow below stall_fraction of the discharge rate ends the run
+    (here the threshold is set above any outflow, so it stops at the first step after the ramp)."""
+    out = silo_run(tmp_path, "stall", 5.0, ["--set", "operation.stall_fraction=0.999999",
+                                            "--set", "operation.outlet_ramp=0.2"])
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "completed" and s["stop_reason"] == "stalled"
+    assert "stall_fraction" in s["message"] and 0.2 < s["time"] < 0.5
 
 
 def test_resumed_discharge_continues_the_log(tmp_path):

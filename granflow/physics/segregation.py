@@ -18,6 +18,7 @@ from ..closures.percolation import percolation_velocity
 from . import interface
 from .operators import crosswind_diffusion, streamline_diffusion
 
+
 def fines_fraction(c, phi, floor):
     """omega = c/phi, regularised as c/sqrt(phi^2 + floor^2) and clamped to [0, 1]: in the air (phi -> 0)
     omega means nothing, and an unbounded c/phi turned noise in c into fluxes that blew c up."""
