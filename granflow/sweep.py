@@ -136,7 +136,8 @@ def write_results(members: List[Member], out: Path) -> Dict[str, object]:
     result: Dict[str, object] = {"runs": rows}
     speed_key = "operation.rotation_speed"
     depth = [(m, r) for m, r in zip(members, rows)
-             if speed_key in m.values and r.get("status") == "completed" and r.get("h_0.5L")]
+             if speed_key in m.values and r.get("status") == "completed"
+             and isinstance(r.get("h_0.5L"), float) and math.isfinite(r["h_0.5L"]) and r["h_0.5L"] > 0]
     if depth:
         result["active_depth_scaling"] = active_depth_scaling(depth, speed_key, out)
     if any((m.folder / "samples.csv").is_file() for m in members):
