@@ -87,3 +87,20 @@ def test_active_area_of_a_known_band(drum_mesh):
     fraction = layer["active_area"] / layer["granular_area"]
     assert mixing_potential(fraction, 1.5, layer["mean_speed"]) == pytest.approx(
         fraction * math.sqrt(1.5) / layer["mean_speed"])
+
+
+def test_interface_spread_of_a_sharp_and_of_a_broken_surface(drum_mesh):
+    """A clean tanh surface (eps = 2 mm on a 3 mm mesh) spreads over about one band of 2 eps ln 9 along
+    its chord; patches of phi = 1/2 scattered in the air raise the measure well above the warning level."""
+    from granflow.postprocess.report import SPREAD_WARNING
+    from granflow.postprocess.tumbler import interface_spread, main_surface
+
+    x, cells = drum_mesh
+    phi = synthetic_lab_fields(x)["phi"]
+    surface = main_surface(x, cells, phi)
+    clean = interface_spread(x, cells, phi, surface.length, 0.002)
+    print("clean", clean)
+    assert 0.8 < clean < 1.3
+    broken = phi.copy()
+    broken[(phi < 0.01) & (np.sin(200 * x[:, 0]) * np.sin(200 * x[:, 1]) > 0.3)] = 0.5
+    assert interface_spread(x, cells, broken, surface.length, 0.002) > SPREAD_WARNING

@@ -13,8 +13,11 @@ import numpy as np
 from ..case import load_case
 from .fields import FieldSeries
 from .measured import read_columns
-from .tumbler import (active_layer, chord_profile, inertial_regime, main_surface, mixing_potential,
-                      to_lab, active_depth)
+from .tumbler import (active_depth, active_layer, chord_profile, inertial_regime, interface_spread, main_surface,
+                      mixing_potential, to_lab)
+
+# a free surface whose 0.1 < phi < 0.9 band is this many times that of one sharp surface is flagged
+SPREAD_WARNING = 2.0
 
 
 def tumbler_report(run_dir: Path) -> Dict[str, object]:
@@ -28,6 +31,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
         measured, source = read_columns(Path(case.output.data), ("fraction", "depth", "u_parallel"))
     fractions = sorted(set(case.output.profile_fractions) | set(measured["fraction"] if measured else []))
     series = FieldSeries(run_dir)
+    eps = case.physics.interface_params.thickness or 0.5 * case.scene.mesh.size
     rows: List[Dict[str, float]] = []
     profiles: List[Dict[str, float]] = []
     area0 = None
@@ -42,7 +46,8 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
         row = {"t": t, "chord_length": surface.length, "angle_deg": surface.angle_deg,
                "active_area": layer["active_area"], "active_fraction": layer["active_area"] / area0,
                "mean_theta": layer.get("mean_theta", math.nan), "mean_speed": layer["mean_speed"],
-               "mean_inertial_number": layer.get("mean_inertial_number", math.nan)}
+               "mean_inertial_number": layer.get("mean_inertial_number", math.nan),
+               "interface_spread": interface_spread(xl, series.cells, values["phi"], surface.length, eps)}
         row["mixing_potential"] = mixing_potential(row["active_fraction"], row["mean_theta"], row["mean_speed"])
         for f in fractions:
             s, ux, depth = chord_profile(surface, xl, series.cells, lab["u_lab"], values["phi"], f)
@@ -61,6 +66,10 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
                "revolutions_simulated": t_end / period, "averages": averages,
                "inertial_regime": inertial_regime(averages["mean_inertial_number"])
                if not math.isnan(averages["mean_inertial_number"]) else None}
+    spread = averages["interface_spread"]
+    summary["warnings"] = ([f"the free surface is spread over {spread:.1f} times the band of one sharp surface "
+                            f"(air entrained into the bed, a broken-up interface): the measures are unreliable"]
+                           if spread > SPREAD_WARNING else [])
     _plots(run_dir, rows, profiles, series, omega, fractions)
     if measured is not None:
         summary["data_comparison"] = _compare_profiles(run_dir, profiles, measured, source)

@@ -175,3 +175,15 @@ def flow_rate_number(omega: float, diameter: float, particle: float, alpha: floa
     (thesis eq. 3.2, 3.6)."""
     q0 = abs(omega) * diameter ** 2 / 8 * (1 - np.sin(alpha) / alpha)
     return float(q0 / (particle * np.sqrt(gravity * particle)))
+
+
+def interface_spread(x, cells, phi: np.ndarray, chord_length: float, eps: float) -> float:
+    """Area where 0.1 < phi < 0.9 over that of one clean free surface, the chord times the width of the
+    level set's profile 1/(1 + exp(-s/eps)) between those values, 2 eps ln 9. About 1 for a sharp
+    surface; air entrained into the bed and broken-up interfaces raise it."""
+    p = x[cells]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    mean = phi[cells].mean(axis=1)
+    band = area[(mean > 0.1) & (mean < 0.9)].sum()
+    return float(band / (chord_length * 2 * eps * np.log(9.0)))
