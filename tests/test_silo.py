@@ -29,8 +29,8 @@ def test_balances_close(tmp_path, planar):
     out = silo_run(tmp_path, "silo", 1.0, extra)
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "completed", s["message"]
-    assert abs(s["granular_balance"]["relative_error"]) < 1e-3
-    assert abs(s["fines_balance"]["relative_error"]) < 1e-3
+    assert abs(s["granular_balance"]["relative_error"]) < 1e-5
+    assert abs(s["fines_balance"]["relative_error"]) < 1e-5
     log = rows(out / "outlet.csv")
     assert len(log) == s["steps"]
     assert float(log[-1]["fraction_discharged"]) == pytest.approx(s["fraction_discharged"])
