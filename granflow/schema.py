@@ -344,9 +344,12 @@ OUTPUT: Dict[str, Any] = {
 SOLVER: Dict[str, Any] = {
     "quadrature_degree": I(4, "-", "quadrature degree of the nonlinear forms", gt=0,
                            source="solver-notes.md: automatic degree was 3.2x slower"),
-    "coupling": S("monolithic", "monolithic: one SNES for all active blocks; split: the flow blocks, then "
+    "coupling": S("split", "monolithic: one SNES for all active blocks; split: the flow blocks, then "
                   "the segregation block (c lagged in the flow step), each with its own SNES",
-                  choices=("monolithic", "split"), source="benchmarks/segregation_coupling.py: speed and error"),
+                  choices=("monolithic", "split"),
+                  source="benchmarks/segregation_coupling.py: split 1.55x faster on the segregation drum and "
+                         "1.19x on the funnel silo, outlet curve within NRMSE 3e-5 of monolithic, fines "
+                         "balance 2.3e-7 (monolithic 4.2e-7)"),
     "nitsche_penalty": F(1000.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0,
                          source="measured: with 20 the wall leaked where a silo's outlet flow turns (eta ~ 10 Pa s "
                                 "under p ~ 5 kPa), phi fell to 0.8 at the outlet corner and Newton stalled at "
