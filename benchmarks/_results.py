@@ -15,3 +15,18 @@ def write_table(name: str, rows, extra=None) -> None:
         w.writerows(rows)
     payload = rows if extra is None else dict(extra, rows=rows)
     (OUT / f"{name}.json").write_text(json.dumps(payload, indent=2))
+
+
+def plot_series(name: str, series, xlabel: str, ylabel: str) -> None:
+    """results/<name>.png: one line per (label, x, y, style) in series."""
+    from granflow.postprocess.plots import pyplot
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, x, y, style in series:
+        ax.plot(x, y, style, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(OUT / f"{name}.png", dpi=100)
+    plt.close(fig)

@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _results import OUT, write_table
+from _results import OUT, plot_series, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -79,18 +79,11 @@ def main():
             r["depth_difference_to_finest"] = (abs(r["mid_chord_active_depth"] - finest["mid_chord_active_depth"])
                                                if ok else None)
     write_table("drum_revolution", rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
+    series = []
     for speed in speeds:
         sel = sorted([r for r in rows if r["omega"] == speed], key=lambda r: r["cells"])
-        ax.plot([r["cells"] for r in sel], [r["wall_time"] / 60 for r in sel], "o-", label=f"omega = {speed:g} rad/s")
-    ax.set_xlabel("cells")
-    ax.set_ylabel("wall time per revolution [min]")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(OUT / "drum_revolution.png", dpi=100)
+        series.append((f"omega = {speed:g} rad/s", [r["cells"] for r in sel], [r["wall_time"] / 60 for r in sel], "o-"))
+    plot_series("drum_revolution", series, "cells", "wall time per revolution [min]")
 
 
 if __name__ == "__main__":

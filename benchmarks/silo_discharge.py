@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from _results import OUT, write_table
+from _results import OUT, plot_series, write_table
 
 from granflow.postprocess.silo import nrmse, samples_of
 from granflow.sweep import plan, run_members
@@ -75,18 +75,11 @@ def main():
             rows.append(row)
             print(row, flush=True)
     write_table("silo_discharge", rows, {"reference": "finest mesh, smallest dt_max of each case"})
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
+    series = []
     for name in CASES:
         sel = [r for r in rows if r["case"] == name and r["nrmse_to_finest"] is not None and r["wall_time"]]
-        ax.plot([r["wall_time"] / 60 for r in sel], [r["nrmse_to_finest"] for r in sel], "o", label=name)
-    ax.set_xlabel("wall time [min]")
-    ax.set_ylabel("NRMSE to the finest run")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(OUT / "silo_discharge.png", dpi=100)
+        series.append((name, [r["wall_time"] / 60 for r in sel], [r["nrmse_to_finest"] for r in sel], "o"))
+    plot_series("silo_discharge", series, "wall time [min]", "NRMSE to the finest run")
 
 
 if __name__ == "__main__":
