@@ -5,6 +5,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
@@ -55,3 +56,24 @@ def test_split_coupling_equals_monolithic_when_the_flow_ignores_the_fines(tmp_pa
         y = np.array([b[k] for k in a])
         print(name, np.max(np.abs(x - y)) / np.max(np.abs(x)))
         assert np.max(np.abs(x - y)) <= 1e-4 * np.max(np.abs(x)), name     # Newton stops at atol 1e-6
+
+
+@pytest.mark.mpi
+def test_split_coupling_serial_and_two_ranks_agree(tmp_path):
+    """The split coupling copies fields between the run's state and its two sub-models by their collapsed
+    dof maps: under mpirun -n 2 the answer equals the serial one."""
+    from test_run_cli import COARSE_DRUM, last_fields
+
+    extra = ["--set", "physics.segregation=true", "--set", "material.fine_diameter=0.45e-3",
+             "--set", "material.coarse_diameter=0.9e-3", "--set", "time.end_time=0.1",
+             "--set", "solver.coupling=split"]
+    fields = {}
+    for ranks in (1, 2):
+        out = tmp_path / f"ranks{ranks}"
+        run_cli(["run", CASES / "drum.yaml", "--out", out] + extra + COARSE_DRUM, cwd=tmp_path, ranks=ranks)
+        fields[ranks] = last_fields(out)
+    for name in ("u", "p", "theta", "phi", "fines"):
+        a, b = fields[1][name], fields[2][name]
+        x = np.array([a[k] for k in a])
+        y = np.array([b[k] for k in a])
+        assert np.max(np.abs(x - y)) <= 1e-8 * np.max(np.abs(x)), name
