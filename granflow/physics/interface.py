@@ -9,10 +9,10 @@ import numpy as np
 import ufl
 
 
-def thickness(ctx) -> float:
+def thickness(case) -> float:
     """eps_phi: the case value, or half the bulk element size."""
-    eps = ctx.case.physics.interface_params.thickness
-    return eps if eps is not None else 0.5 * ctx.case.scene.mesh.size
+    eps = case.physics.interface_params.thickness
+    return eps if eps is not None else 0.5 * case.scene.mesh.size
 
 
 def reinit_speed(ctx) -> float:
@@ -26,7 +26,7 @@ def reinitialisation_flux(ctx, q=None):
     omega F(phi) at uniform omega, so the fines follow the interface, and it is linear in c."""
     phi = ctx.now["phi"]
     q = phi if q is None else q
-    eps = ctx.const(thickness(ctx))
+    eps = ctx.const(thickness(ctx.case))
     gamma = ctx.const(reinit_speed(ctx))
     delta = ctx.const(ctx.case.physics.interface_params.normal_regularisation)
     grad_n = ufl.grad(ctx.prev["phi"])

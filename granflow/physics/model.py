@@ -155,7 +155,7 @@ class Model:
             "u": lambda x: np.zeros((2, x.shape[1])),
             "p": lambda x: rho * g * np.maximum(level - x[1], 0.0),
             "theta": lambda x: np.full(x.shape[1], case.physics.rheology.theta_initial),
-            "phi": interface.initial_profile(level, interface.thickness(self.ctx)),
+            "phi": interface.initial_profile(level, interface.thickness(case)),
         }
         omega0 = case.physics.segregation_params.omega0
         if "phi" in self.fields:

@@ -33,6 +33,13 @@ class FieldSeries:
         return out
 
 
+def cell_areas(x: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Areas of the P1 triangles `cells` (vertex indices into x)."""
+    p = x[cells]
+    return 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
 def level_segments(x: np.ndarray, cells: np.ndarray, values: np.ndarray, level: float) -> np.ndarray:
     """Marching triangles: the segments (M, 2, 2) of the contour values = level of a P1 field."""
     v = values[cells] - level

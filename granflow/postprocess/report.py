@@ -11,6 +11,7 @@ from typing import Dict, List
 import numpy as np
 
 from ..case import load_case
+from ..physics.interface import thickness
 from .fields import FieldSeries
 from .measured import read_columns
 from .tumbler import (active_depth, active_layer, chord_profile, inertial_regime, interface_spread, main_surface,
@@ -31,7 +32,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
         measured, source = read_columns(Path(case.output.data), ("fraction", "depth", "u_parallel"))
     fractions = sorted(set(case.output.profile_fractions) | set(measured["fraction"] if measured else []))
     series = FieldSeries(run_dir)
-    eps = case.physics.interface_params.thickness or 0.5 * case.scene.mesh.size
+    eps = thickness(case)
     rows: List[Dict[str, float]] = []
     profiles: List[Dict[str, float]] = []
     area0 = None

@@ -6,15 +6,13 @@ from typing import Dict
 
 import numpy as np
 
+from .fields import cell_areas
 from .tumbler import main_surface, to_lab
 
 
 def cell_means(x, cells, values):
     """Triangle areas and the vertex-mean of `values` on each triangle."""
-    p = x[cells]
-    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
-    return area, values[cells].mean(axis=1), p.mean(axis=1)
+    return cell_areas(x, cells), values[cells].mean(axis=1), x[cells].mean(axis=1)
 
 
 def radial_core(x, cells, values: Dict[str, np.ndarray], t: float, omega_rot: float,

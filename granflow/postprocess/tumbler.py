@@ -12,7 +12,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .. import frames
-from .fields import interpolator, level_segments, rotation_matrix
+from .fields import cell_areas, interpolator, level_segments, rotation_matrix
 
 
 @dataclass
@@ -134,9 +134,7 @@ def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface) -> D
     """Active region: granular cells (phi > 1/2) whose lab velocity points down-slope (u_lab . t > 0).
     Returns its area A_a, and the area-weighted mean theta, speed |u_lab| and inertial number in it.
     x and u_lab in the lab frame."""
-    p = x[cells]
-    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    area = cell_areas(x, cells)
 
     def mean_on_cells(v):
         return v[cells].mean(axis=1)
@@ -163,11 +161,11 @@ def mixing_potential(active_fraction: float, theta: float, speed: float) -> floa
 
 
 def segmental_angle(fill_fraction: float) -> float:
-    """The filling's segmental angle alpha of a drum (thesis fig. 3.1): alpha - sin(alpha) = 2 pi f."""
-    alpha = np.pi
-    for _ in range(50):       # Newton on a monotone function, from the half fill
-        alpha -= (alpha - np.sin(alpha) - 2 * np.pi * fill_fraction) / (1 - np.cos(alpha))
-    return float(alpha)
+    """The filling's segmental angle alpha of a drum (thesis fig. 3.1), alpha - sin(alpha) = 2 pi f: from
+    the level the drum outline finds for the fill, alpha = 2 acos(-level / R)."""
+    from ..geometry.shapes import Outline
+
+    return float(2 * np.arccos(-Outline("drum", radius=1.0).level_for_fraction(fill_fraction)))
 
 
 def flow_rate_number(omega: float, diameter: float, particle: float, alpha: float, gravity: float) -> float:
@@ -181,9 +179,7 @@ def interface_spread(x, cells, phi: np.ndarray, chord_length: float, eps: float)
     """Area where 0.1 < phi < 0.9 over that of one clean free surface, the chord times the width of the
     level set's profile 1/(1 + exp(-s/eps)) between those values, 2 eps ln 9. About 1 for a sharp
     surface; air entrained into the bed and broken-up interfaces raise it."""
-    p = x[cells]
-    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    area = cell_areas(x, cells)
     mean = phi[cells].mean(axis=1)
     band = area[(mean > 0.1) & (mean < 0.9)].sum()
     return float(band / (chord_length * 2 * eps * np.log(9.0)))
