@@ -25,7 +25,8 @@ def solve_disk(n, velocity, t_end, reverse_at=None, tmp_path=None):
     dt = t_end / steps
     case = tumbler_case(
         physics={"flow": False, "temperature": False, "interface": True,
-                 "interface_params": {"thickness": 0.5 * h, "reinit_speed": 1.0}},   # Olsson-Kreiss: h/2, max|u|
+                 "interface_params": {"thickness": 0.5 * h, "reinit_speed": 1.0,   # Olsson-Kreiss: h/2, max|u|
+                                      "escape_speed": 0.0}},                  # L1 alone (L1e: test_air_escape)
         time={"end_time": t_end, "dt_initial": dt, "dt_min": dt, "dt_max": dt},
         output={"fields": ["phi"], "interval": t_end, "checkpoint_steps": 10 ** 6},
         solver={"quadrature_degree": 4, "predictor": False})

@@ -8,6 +8,11 @@ from __future__ import annotations
 import numpy as np
 import ufl
 
+from ..closures import rheology
+
+# phi (1 - phi) below this counts as a pure phase in the escape flux's mixing measure m.
+MIXED_FLOOR = 1e-3
+
 
 def thickness(case) -> float:
     """eps_phi: the case value, or half the bulk element size."""
@@ -20,6 +25,43 @@ def reinit_speed(ctx) -> float:
     return gamma if gamma is not None else ctx.scales.flow_velocity
 
 
+def escape_speed(ctx) -> float:
+    v = ctx.case.physics.interface_params.escape_speed
+    if v is not None:
+        return v
+    return (ctx.case.physics.gravity * ctx.case.material.diameter) ** 0.5
+
+
+def last_normal(ctx):
+    """n = grad phi_n / sqrt(|grad phi_n|^2 + (delta/eps)^2), phi_n the last accepted step."""
+    eps = ctx.const(thickness(ctx.case))
+    delta = ctx.const(ctx.case.physics.interface_params.normal_regularisation)
+    grad_n = ufl.grad(ctx.prev["phi"])
+    return grad_n / ufl.sqrt(ufl.dot(grad_n, grad_n) + (delta / eps) ** 2)
+
+
+def escape_flux(ctx):
+    """J_e = v_e m phi (1 - phi) g_hat (L1e): the drift (Kynch) flux of grains falling through air, air
+    rising out, acting only as far as the phases are mixed more than a resolved interface explains,
+        m = max(0, 1 - eps |grad phi_n| / (phi_n (1 - phi_n) + MIXED_FLOOR)),  phi_n the last accepted step.
+    Across L1's equilibrium profile eps |grad phi| = phi (1 - phi), so m ~ 0: a resolved surface's band
+    is not a mixture, and it neither moves nor slides down-slope. In air films thinner than that profile
+    (the air a moving contact line entrains) and in a phi ~ 1/2 mush, m -> 1 and they drain: a continuum
+    bed at eta ~ 1e5 Pa s otherwise holds such air for ever, where real grains fall into the void at
+    ~ sqrt(g d). The fines drift with the grains, omega J_e (it vanishes in the air, where c/phi is
+    noise). Zero normal flux at walls (natural): int phi is unchanged."""
+    phi = ctx.now["phi"]
+    v = escape_speed(ctx)
+    if v == 0.0:
+        return 0.0 * ctx.gravity
+    phi_n = rheology.clamp01(ctx.prev["phi"])
+    grad_n = ufl.grad(phi_n)
+    eps = ctx.const(thickness(ctx.case))
+    m = ufl.max_value(1 - eps * ufl.sqrt(ufl.dot(grad_n, grad_n)) / (phi_n * (1 - phi_n) + MIXED_FLOOR), 0.0)
+    g_hat = ctx.gravity / ufl.sqrt(ufl.dot(ctx.gravity, ctx.gravity))
+    return ctx.const(v) * m * phi * (1 - phi) * g_hat
+
+
 def reinitialisation_flux(ctx, q=None):
     """F(q) = -gamma_r (eps grad q - q (1 - phi) n), n from the last accepted step. For q = phi it is L1's
     flux, dphi/dt + div(u phi + F(phi)) = 0; for the fines volume fraction q = c = omega phi it equals
@@ -28,10 +70,7 @@ def reinitialisation_flux(ctx, q=None):
     q = phi if q is None else q
     eps = ctx.const(thickness(ctx.case))
     gamma = ctx.const(reinit_speed(ctx))
-    delta = ctx.const(ctx.case.physics.interface_params.normal_regularisation)
-    grad_n = ufl.grad(ctx.prev["phi"])
-    normal = grad_n / ufl.sqrt(ufl.dot(grad_n, grad_n) + (delta / eps) ** 2)
-    return -gamma * (eps * ufl.grad(q) - q * (1 - phi) * normal)
+    return -gamma * (eps * ufl.grad(q) - q * (1 - phi) * last_normal(ctx))
 
 
 def residual(ctx, mix):
@@ -39,7 +78,7 @@ def residual(ctx, mix):
     u = ctx.now["u"]
     w = ctx.ops.weight
     F = (ctx.ddt(phi, ctx.prev["phi"], ctx.older["phi"]) * s
-         - ufl.dot(u * phi + reinitialisation_flux(ctx), ufl.grad(s))) * w * ctx.dx           # (L1)
+         - ufl.dot(u * phi + reinitialisation_flux(ctx) + escape_flux(ctx), ufl.grad(s))) * w * ctx.dx  # (L1, L1e)
     nf = ufl.FacetNormal(ctx.mesh)
     if ctx.has_boundary("outlet"):
         F += phi * ufl.dot(u, nf) * s * w * ctx.ds("outlet")

@@ -1,9 +1,10 @@
 """Fines transport (S1, S2), solved for the fines volume fraction c = phi omega in conservative form:
-    dc/dt + div(u c + F(c) + J_s) = div(D_omega phi grad omega),
+    dc/dt + div(u c + F(c) + omega J_e + J_s) = div(D_omega phi grad omega),
     J_s = phase(phi) omega v_s(|gamma_dot|, omega) g_hat,      omega = c / phi,
 where F(c) = -gamma_r (eps grad c - c (1 - phi) n) is the level set's reinitialisation operator (L1)
 applied to c: at uniform omega it equals omega F(phi), so the fines move with the granular phase wherever
-phi does, and it brings phi's interface diffusion to c; v_s is the named percolation law,
+phi does, and it brings phi's interface diffusion to c; omega J_e is the fines' share of the level
+set's air escape flux (L1e); v_s is the named percolation law,
 g_hat = g/|g| (it rotates with gravity in tumblers); no percolation into air (the phase weight);
 J_s.n = 0 and no diffusive flux on walls (natural); outflow c u.n at an outlet; air entering the top
 carries no fines (c = 0). int c is the fines volume: conserved exactly in a closed domain and changed
@@ -45,7 +46,7 @@ def residual(ctx, mix):
                                case.physics.gravity, seg.percolation)
     flux = u * c + mix.phi * omega * v_s * g_hat                                         # (S2)
     if "phi" in ctx.now and ctx.case.physics.interface:     # the level set's own operator moves phi
-        flux += interface.reinitialisation_flux(ctx, c)
+        flux += interface.reinitialisation_flux(ctx, c) + omega * interface.escape_flux(ctx)
     D = ctx.const(seg.diffusivity)
     # Streamline-upwind diffusion c h (u u/|u| + v_s g g): along the two transport directions only, so
     # the pattern is not smeared crosswind; it keeps omega bounded at cell Peclet numbers >> 1.
