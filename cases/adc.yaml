@@ -13,6 +13,7 @@ scene:
 material:
   density: 1500.0                # thesis table 3.2
   diameter: 0.9e-3               # thesis table 3.2
+  slip_ratio: 400.0              # thesis 3.2, as cases/drum.yaml
 operation:
   rotation_speed: 0.3            # thesis table 3.2
 time:

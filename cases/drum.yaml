@@ -13,7 +13,8 @@ material:
   theta_star: 12.0       # thesis table 3.1
   eta0: 4.0              # thesis table 3.1
   k0: 4.0                # thesis table 3.1
-  slip_ratio: 4.0        # thesis table 3.1
+  slip_ratio: 400.0      # thesis 3.2: "300 instead of 400" for the validation drum, so 400 here
+                         # (table 3.1 prints 4; at 4 the layer was 1.5x thicker: README, Known limits)
 physics:
   segregation: false     # kinematic run: no omega field
 operation:

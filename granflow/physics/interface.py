@@ -45,7 +45,7 @@ def escape_flux(ctx):
     rising out, acting only as far as the phases are mixed more than a resolved interface explains,
         m = max(0, 1 - eps |grad phi_n| / (phi_n (1 - phi_n) + MIXED_FLOOR)),  phi_n the last accepted step.
     Across L1's equilibrium profile eps |grad phi| = phi (1 - phi), so m ~ 0: a resolved surface's band
-    is not a mixture, and it neither moves nor slides down-slope. In air films thinner than that profile
+    is not a mixture and is left (nearly: test_air_escape) where it is. In air films thinner than that profile
     (the air a moving contact line entrains) and in a phi ~ 1/2 mush, m -> 1 and they drain: a continuum
     bed at eta ~ 1e5 Pa s otherwise holds such air for ever, where real grains fall into the void at
     ~ sqrt(g d). The fines drift with the grains, omega J_e (it vanishes in the air, where c/phi is
