@@ -1,7 +1,7 @@
 """Level set (L1) with imposed velocities: rigid rotation of a disk and the reversed vortex.
 
-Disk R = 0.15 at (0.5, 0.75) in the unit square. Errors: the area inside phi = 1/2 against pi R^2, and
-the shape error int |H(phi - 1/2) - H_exact| dx (L1), on three meshes."""
+Disk R = 0.15 at (0.5, 0.75) in the unit square. Errors: the area inside phi = 1/2 (exact for the P1
+field) against pi R^2, and the shape error int |H(phi - 1/2) - H_exact| dx (L1), on three meshes."""
 import math
 
 import numpy as np
@@ -12,6 +12,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from granflow.physics.model import Model
+from granflow.postprocess.fields import superlevel_area
 from granflow.simulation import Run
 
 from granflow.verification import rectangle_scene, tumbler_case
@@ -55,10 +56,19 @@ def solve_disk(n, velocity, t_end, reverse_at=None, tmp_path=None):
     def integral(e):
         return MPI.COMM_WORLD.allreduce(fem.assemble_scalar(fem.form(e * dxq)), op=MPI.SUM)
 
-    area = integral(inside)
+    area = enclosed_area(phi)
     return {"n": n, "area_error": abs(area - math.pi * R ** 2) / (math.pi * R ** 2),
             "shape_error": integral(abs(inside - exact)),
             "mass_error": abs(integral(phi) - run_mass0(model, disk)) / integral(exact)}
+
+
+def enclosed_area(phi):
+    """Exact area of {phi > 1/2} of the P1 field (the region inside its marching-triangles contour)."""
+    V = phi.function_space
+    owned = V.mesh.topology.index_map(V.mesh.topology.dim).size_local
+    cells = V.dofmap.list.array.reshape(-1, 3)[:owned]
+    x = V.tabulate_dof_coordinates()[:, :2]
+    return MPI.COMM_WORLD.allreduce(superlevel_area(x, cells, phi.x.array, 0.5), op=MPI.SUM)
 
 
 def run_mass0(model, disk):

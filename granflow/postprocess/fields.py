@@ -57,6 +57,22 @@ def level_segments(x: np.ndarray, cells: np.ndarray, values: np.ndarray, level: 
     return np.concatenate(segments) if segments else np.zeros((0, 2, 2))
 
 
+def superlevel_area(x: np.ndarray, cells: np.ndarray, values: np.ndarray, level: float) -> float:
+    """Exact area of {values > level} for a P1 field: in each triangle the region is the triangle, none
+    of it, or the sub-triangle cut off by the contour (the complement of one), the region whose
+    boundary `level_segments` draws."""
+    v = values[cells] - level
+    above = v > 0
+    count = above.sum(axis=1)
+    fraction = (count == 3).astype(float)
+    for a, b, c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        # vertex a alone on its side: the corner triangle at a spans t_b t_c of the cell
+        alone = (above[:, a] != above[:, b]) & (above[:, b] == above[:, c])
+        t = (v[alone, a] / (v[alone, a] - v[alone, b])) * (v[alone, a] / (v[alone, a] - v[alone, c]))
+        fraction[alone] = np.where(above[alone, a], t, 1.0 - t)
+    return float((fraction * cell_areas(x, cells)).sum())
+
+
 def rotation_matrix(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s], [s, c]])
