@@ -103,7 +103,7 @@ def test_rigid_rotation(tmp_path, meshes):
     _report("rotation", rows)
     assert rows[0]["shape_error"] > rows[1]["shape_error"] > rows[2]["shape_error"]
     assert rows[0]["area_error"] > rows[2]["area_error"]
-    assert rows[1]["area_error"] < 1e-2     # measured 0.51 % (issue 3 asks 0.5 %: see the closing note)
+    assert rows[1]["area_error"] < 1e-2     # measured 0.497 % (issue 3 asks 0.5 %)
     assert all(r["mass_error"] < 1e-9 for r in rows)
 
 
@@ -113,5 +113,15 @@ def test_reversed_vortex(tmp_path, meshes):
     _report("vortex", rows)
     assert rows[0]["shape_error"] > rows[1]["shape_error"] > rows[2]["shape_error"]
     assert rows[0]["area_error"] > rows[2]["area_error"]
-    assert rows[1]["area_error"] < 1e-2
+    assert rows[1]["area_error"] < 1e-2     # measured 0.93 % (0.5 % asked: O(eps^2 kappa), README limits)
     assert all(r["mass_error"] < 1e-9 for r in rows)
+
+
+def test_superlevel_area_is_exact_for_p1_fields():
+    """The enclosed-area measure: exact for fields linear on each triangle."""
+    x = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    cells = np.array([[0, 1, 2], [0, 2, 3]])
+    assert superlevel_area(x, cells, x[:, 0], 0.3) == pytest.approx(0.7, abs=1e-14)
+    assert superlevel_area(x, cells, x[:, 0] + x[:, 1], 0.5) == pytest.approx(0.875, abs=1e-14)
+    assert superlevel_area(x, cells, -(x[:, 0] + x[:, 1]), -0.5) == pytest.approx(0.125, abs=1e-14)
+    assert superlevel_area(x, cells, np.zeros(4), 0.5) == 0.0
