@@ -68,6 +68,11 @@ class Context:
     outlet_velocity: object = None   # silos: the plug-flow outlet velocity Function (set by set_time)
 
     @property
+    def down(self):
+        """g_hat = g/|g|: "down", which rotates with gravity in tumblers."""
+        return self.gravity / ufl.sqrt(ufl.dot(self.gravity, self.gravity))
+
+    @property
     def dx(self):
         return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.quadrature_degree})
 

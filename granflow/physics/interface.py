@@ -58,8 +58,7 @@ def escape_flux(ctx):
     grad_n = ufl.grad(phi_n)
     eps = ctx.const(thickness(ctx.case))
     m = ufl.max_value(1 - eps * ufl.sqrt(ufl.dot(grad_n, grad_n)) / (phi_n * (1 - phi_n) + MIXED_FLOOR), 0.0)
-    g_hat = ctx.gravity / ufl.sqrt(ufl.dot(ctx.gravity, ctx.gravity))
-    return ctx.const(v) * m * phi * (1 - phi) * g_hat
+    return ctx.const(v) * m * phi * (1 - phi) * ctx.down
 
 
 def reinitialisation_flux(ctx, q=None):

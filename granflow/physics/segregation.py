@@ -41,7 +41,7 @@ def residual(ctx, mix):
     u = ctx.now["u"]
     w = ctx.ops.weight
     omega = omega_expression(ctx)
-    g_hat = ctx.gravity / ufl.sqrt(ufl.dot(ctx.gravity, ctx.gravity))
+    g_hat = ctx.down
     v_s = percolation_velocity(seg.percolation.law, mix.shear, omega, mat.fine_diameter, mat.coarse_diameter,
                                case.physics.gravity, seg.percolation)
     flux = u * c + mix.phi * omega * v_s * g_hat                                         # (S2)
