@@ -40,6 +40,11 @@ def cell_areas(x: np.ndarray, cells: np.ndarray) -> np.ndarray:
                         - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
 
 
+def cell_mean(values: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """The vertex mean of a P1 field (scalar or vector) on each triangle."""
+    return values[cells].mean(axis=1)
+
+
 def level_segments(x: np.ndarray, cells: np.ndarray, values: np.ndarray, level: float) -> np.ndarray:
     """Marching triangles: the segments (M, 2, 2) of the contour values = level of a P1 field."""
     v = values[cells] - level

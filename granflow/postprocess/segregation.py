@@ -6,13 +6,8 @@ from typing import Dict
 
 import numpy as np
 
-from .fields import cell_areas
+from .fields import cell_areas, cell_mean
 from .tumbler import main_surface, to_lab
-
-
-def cell_means(x, cells, values):
-    """Triangle areas and the vertex-mean of `values` on each triangle."""
-    return cell_areas(x, cells), values[cells].mean(axis=1), x[cells].mean(axis=1)
 
 
 def radial_core(x, cells, values: Dict[str, np.ndarray], t: float, omega_rot: float,
@@ -22,8 +17,8 @@ def radial_core(x, cells, values: Dict[str, np.ndarray], t: float, omega_rot: fl
     surface_fraction x that depth thick."""
     xl, _ = to_lab(x, {}, t, omega_rot)
     surface = main_surface(xl, cells, values["phi"])
-    area, omega, centre = cell_means(xl, cells, values["omega"])
-    _, phi, _ = cell_means(xl, cells, values["phi"])
+    area, centre = cell_areas(xl, cells), cell_mean(xl, cells)
+    omega, phi = cell_mean(values["omega"], cells), cell_mean(values["phi"], cells)
     bed = phi > 0.5
     centroid = (area[bed, None] * centre[bed]).sum(axis=0) / area[bed].sum()
     mid = surface.upper + 0.5 * surface.length * surface.tangent

@@ -12,7 +12,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .. import frames
-from .fields import cell_areas, interpolator, level_segments, rotation_matrix
+from .fields import cell_areas, cell_mean, interpolator, level_segments, rotation_matrix
 
 
 @dataclass
@@ -135,12 +135,8 @@ def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface) -> D
     Returns its area A_a, and the area-weighted mean theta, speed |u_lab| and inertial number in it.
     x and u_lab in the lab frame."""
     area = cell_areas(x, cells)
-
-    def mean_on_cells(v):
-        return v[cells].mean(axis=1)
-
-    phi = mean_on_cells(values["phi"])
-    u = values["u_lab"][cells].mean(axis=1)
+    phi = cell_mean(values["phi"], cells)
+    u = cell_mean(values["u_lab"], cells)
     active = (phi > 0.5) & (u @ surface.tangent > 0)
     out = {"active_area": float(area[active].sum()), "granular_area": float(area[phi > 0.5].sum())}
 
@@ -149,9 +145,9 @@ def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface) -> D
 
     out["mean_speed"] = mean(np.linalg.norm(u, axis=1))
     if "theta" in values:
-        out["mean_theta"] = mean(mean_on_cells(values["theta"]))
+        out["mean_theta"] = mean(cell_mean(values["theta"], cells))
     if "inertial_number" in values:
-        out["mean_inertial_number"] = mean(mean_on_cells(values["inertial_number"]))
+        out["mean_inertial_number"] = mean(cell_mean(values["inertial_number"], cells))
     return out
 
 
@@ -179,7 +175,6 @@ def interface_spread(x, cells, phi: np.ndarray, chord_length: float, eps: float)
     """Area where 0.1 < phi < 0.9 over that of one clean free surface, the chord times the width of the
     level set's profile 1/(1 + exp(-s/eps)) between those values, 2 eps ln 9. About 1 for a sharp
     surface; air entrained into the bed and broken-up interfaces raise it."""
-    area = cell_areas(x, cells)
-    mean = phi[cells].mean(axis=1)
-    band = area[(mean > 0.1) & (mean < 0.9)].sum()
+    mean = cell_mean(phi, cells)
+    band = cell_areas(x, cells)[(mean > 0.1) & (mean < 0.9)].sum()
     return float(band / (chord_length * 2 * eps * np.log(9.0)))
