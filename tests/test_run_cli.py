@@ -33,6 +33,13 @@ def last_fields(run_dir):
     return {name: dict(zip(index, values)) for name, values in keys.items()}
 
 
+def relative_difference(a, b):
+    """max |a - b| / max |a| of two last_fields entries, matched by vertex coordinate."""
+    x = np.array([a[k] for k in a])
+    y = np.array([b[k] for k in a])
+    return np.max(np.abs(x - y)) / np.max(np.abs(x))
+
+
 def test_run_outputs(tmp_path):
     out = drum_run(tmp_path, "run", 0.1)
     summary = json.loads((out / "summary.json").read_text())
@@ -64,12 +71,9 @@ def test_serial_and_two_ranks_agree(tmp_path):
     parallel = last_fields(drum_run(tmp_path, "parallel", 0.2, ranks=2))
     assert json.loads((tmp_path / "parallel" / "summary.json").read_text())["ranks"] == 2
     for name in ("u", "p", "theta", "phi"):
-        s, p = serial[name], parallel[name]
-        assert set(s) == set(p), name
-        a = np.array([s[k] for k in s])
-        b = np.array([p[k] for k in s])
-        scale = np.max(np.abs(a))
-        assert np.max(np.abs(a - b)) <= 1e-8 * scale, (name, np.max(np.abs(a - b)) / scale)
+        assert set(serial[name]) == set(parallel[name]), name
+        difference = relative_difference(serial[name], parallel[name])
+        assert difference <= 1e-8, (name, difference)
 
 
 def test_drum_yields_and_flows_down_slope(tmp_path):

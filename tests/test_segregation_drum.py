@@ -37,7 +37,7 @@ def test_split_coupling_equals_monolithic_when_the_flow_ignores_the_fines(tmp_pa
     """solver.coupling = split solves the flow blocks, then the fines. Without material.mixture_diameter the
     flow does not depend on c, so the split answer is the monolithic one to solver tolerance; the fines
     volume is conserved either way."""
-    from test_run_cli import COARSE_DRUM, last_fields
+    from test_run_cli import COARSE_DRUM, last_fields, relative_difference
 
     fields = {}
     for coupling in ("monolithic", "split"):
@@ -51,18 +51,16 @@ def test_split_coupling_equals_monolithic_when_the_flow_ignores_the_fines(tmp_pa
         assert abs(summary["fines_volume"]["relative_error"]) < 1e-10
         fields[coupling] = last_fields(out)
     for name in ("u", "phi", "fines"):
-        a, b = fields["monolithic"][name], fields["split"][name]
-        x = np.array([a[k] for k in a])
-        y = np.array([b[k] for k in a])
-        print(name, np.max(np.abs(x - y)) / np.max(np.abs(x)))
-        assert np.max(np.abs(x - y)) <= 1e-4 * np.max(np.abs(x)), name     # Newton stops at atol 1e-6
+        difference = relative_difference(fields["monolithic"][name], fields["split"][name])
+        print(name, difference)
+        assert difference <= 1e-4, name     # Newton stops at atol 1e-6
 
 
 @pytest.mark.mpi
 def test_split_coupling_serial_and_two_ranks_agree(tmp_path):
     """The split coupling copies fields between the run's state and its two sub-models by their collapsed
     dof maps: under mpirun -n 2 the answer equals the serial one."""
-    from test_run_cli import COARSE_DRUM, last_fields
+    from test_run_cli import COARSE_DRUM, last_fields, relative_difference
 
     extra = ["--set", "physics.segregation=true", "--set", "material.fine_diameter=0.45e-3",
              "--set", "material.coarse_diameter=0.9e-3", "--set", "time.end_time=0.1",
@@ -73,7 +71,4 @@ def test_split_coupling_serial_and_two_ranks_agree(tmp_path):
         run_cli(["run", CASES / "drum.yaml", "--out", out] + extra + COARSE_DRUM, cwd=tmp_path, ranks=ranks)
         fields[ranks] = last_fields(out)
     for name in ("u", "p", "theta", "phi", "fines"):
-        a, b = fields[1][name], fields[2][name]
-        x = np.array([a[k] for k in a])
-        y = np.array([b[k] for k in a])
-        assert np.max(np.abs(x - y)) <= 1e-8 * np.max(np.abs(x)), name
+        assert relative_difference(fields[1][name], fields[2][name]) <= 1e-8, name
