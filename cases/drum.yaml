@@ -16,6 +16,8 @@ material:
   slip_ratio: 400.0      # thesis 3.2: "300 instead of 400" for the validation drum, so 400 here
                          # (table 3.1 prints 4; at 4 the layer was 1.5x thicker: README, Known limits)
 physics:
+  rheology:
+    theta_inertia: 0.1   # T1c, calibrated on the drum: thesis table 3.3's mid-chord h/d and M_p (docs/model.md)
   segregation: false     # kinematic run: no omega field
 operation:
   rotation_speed: 0.3    # thesis table 3.2

@@ -12,6 +12,9 @@ material:
   density: 1600.0          # thesis table 3.2
   diameter: 1.5e-3         # thesis table 3.2
   slip_ratio: 300.0        # thesis 3.2: lambda/d = 300 for the validation
+physics:
+  rheology:
+    theta_inertia: 0.1   # T1c, calibrated on the drum: thesis table 3.3's mid-chord h/d and M_p (docs/model.md)
 operation:
   rotation_speed: 0.17     # thesis table 3.2
 time:

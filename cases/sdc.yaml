@@ -13,6 +13,9 @@ material:
   density: 1500.0            # thesis table 3.2
   diameter: 0.9e-3           # thesis table 3.2
   slip_ratio: 400.0          # thesis 3.2, as cases/drum.yaml
+physics:
+  rheology:
+    theta_inertia: 0.1   # T1c, calibrated on the drum: thesis table 3.3's mid-chord h/d and M_p (docs/model.md)
 operation:
   rotation_speed: 0.3        # thesis table 3.2
 time:

@@ -230,6 +230,9 @@ RHEOLOGY: Dict[str, Param] = {
     "theta_initial": F(1.2, "m^2/s^2", "initial granular temperature theta_0", gt=0,
                        source="assumption: the flowing theta of model.md; from a cold bed (0.3) the eta_max cap "
                               "holds production near zero and the drum did not yield in 4 s (measured)"),
+    "theta_inertia": F(1.0, "-", "c_theta of T1c: multiplies the theta storage and transport c_theta (3/2) rho "
+                       "(d theta/dt + u.grad theta), i.e. the theta relaxation time; 1 = model.md's T1", gt=0,
+                       source="model.md (T1); the tumbler cases use 0.1, measured: docs/model.md (T1c)"),
 }
 
 PERCOLATION: Dict[str, Param] = {

@@ -89,7 +89,8 @@ def test_slip_channel_exact(n):
 # ------------------------------------------------------------------------------------------------
 MMS_MATERIAL = {"density": 10.0, "diameter": 0.1, "theta_star": 1.0, "eta0": 4.0, "k0": 4.0,
                 "friction": 0.5, "slip_ratio": 1.0, "air_density": 1.0}
-MMS_RHEOLOGY = {"eta_max": 1e12, "eta_min": 0.0, "theta_min": 0.05, "pressure_floor": 1e-3, "shear_rate_floor": 1e-3}
+MMS_RHEOLOGY = {"eta_max": 1e12, "eta_min": 0.0, "theta_min": 0.05, "pressure_floor": 1e-3, "shear_rate_floor": 1e-3,
+                "theta_inertia": 0.5}                      # c_theta != 1: T1c's transport carries it
 U0, P0, T0 = 0.1, 10.0, 1.0
 
 
@@ -117,7 +118,8 @@ def mms_sources(ctx):
     p_plus = rheology.positive_part(p, mix.p_floor)
     k = mix.conductivity
     R_m = rho * ufl.grad(u) * u - ufl.div(sigma) - (rho - mix.rho_a) * ctx.gravity
-    R_t = (1.5 * rho * ufl.dot(u, ufl.grad(theta)) - ufl.div(k * ufl.grad(theta))
+    capacity = MMS_RHEOLOGY["theta_inertia"] * 1.5 * rho
+    R_t = (capacity * ufl.dot(u, ufl.grad(theta)) - ufl.div(k * ufl.grad(theta))
            - 2 * eta * ufl.inner(D, D) + mix.mu * p_plus * shear)
     n = ufl.FacetNormal(ctx.mesh)
     traction = ufl.dot(sigma, n)
