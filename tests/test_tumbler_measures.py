@@ -89,6 +89,27 @@ def test_active_area_of_a_known_band(drum_mesh):
         fraction * math.sqrt(1.5) / layer["mean_speed"])
 
 
+def test_passive_departure_from_rigid_rotation(drum_mesh):
+    """Below the active band the bed turns with the tumbler (departure 0) or stands still in the lab (1)."""
+    from granflow.postprocess.tumbler import active_layer, main_surface
+
+    x, cells = drum_mesh
+    omega = 0.3
+    fields = synthetic_lab_fields(x)
+    normal = np.array([-math.sin(BETA), -math.cos(BETA)])
+    deep = (x - np.array([0.0, LEVEL])) @ normal > H0
+    w = frames.tumbler_rotation(omega)
+    rigid = w * np.column_stack([-x[:, 1], x[:, 0]])
+    surface = main_surface(x, cells, fields["phi"])
+    departures = []
+    for passive_velocity in (rigid, np.zeros_like(rigid)):
+        fields["u_lab"][deep] = passive_velocity[deep]
+        departures.append(active_layer(x, cells, fields, surface, omega)["passive_departure"])
+    assert departures[0] == pytest.approx(0.0, abs=0.03)
+    assert departures[1] == pytest.approx(1.0, abs=0.03)
+    assert "passive_departure" not in active_layer(x, cells, fields, surface)
+
+
 def test_interface_spread_of_a_sharp_and_of_a_broken_surface(drum_mesh):
     """A clean tanh surface (eps = 2 mm on a 3 mm mesh) spreads over about one band of 2 eps ln 9 along
     its chord; patches of phi = 1/2 scattered in the air raise the measure well above the warning level."""

@@ -41,13 +41,14 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
         xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, t, omega)
         lab = dict(values, u_lab=vec["u_lab"])
         surface = main_surface(xl, series.cells, values["phi"])
-        layer = active_layer(xl, series.cells, lab, surface)
+        layer = active_layer(xl, series.cells, lab, surface, omega)
         if area0 is None:
             area0 = layer["granular_area"]
         row = {"t": t, "chord_length": surface.length, "angle_deg": surface.angle_deg,
                "active_area": layer["active_area"], "active_fraction": layer["active_area"] / area0,
                "mean_theta": layer.get("mean_theta", math.nan), "mean_speed": layer["mean_speed"],
                "mean_inertial_number": layer.get("mean_inertial_number", math.nan),
+               "passive_departure": layer.get("passive_departure", math.nan),
                "interface_spread": interface_spread(xl, series.cells, values["phi"], surface.length, eps)}
         row["mixing_potential"] = mixing_potential(row["active_fraction"], row["mean_theta"], row["mean_speed"])
         for f in fractions:

@@ -130,15 +130,25 @@ def inertial_regime(I: float) -> str:
     return "collisional"
 
 
-def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface) -> Dict[str, float]:
+def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface,
+                 omega: Optional[float] = None) -> Dict[str, float]:
     """Active region: granular cells (phi > 1/2) whose lab velocity points down-slope (u_lab . t > 0).
     Returns its area A_a, and the area-weighted mean theta, speed |u_lab| and inertial number in it.
-    x and u_lab in the lab frame."""
+    With the rotation speed omega, also the passive region's departure from rigid rotation,
+    int |u_lab - Omega x x| dA / int |Omega| r dA over the rest of the bed (frames.tumbler_rotation): 0 when it turns with the
+    tumbler, 1 when it stands still in the lab. x and u_lab in the lab frame (rotation about the origin)."""
     area = cell_areas(x, cells)
     phi = cell_mean(values["phi"], cells)
     u = cell_mean(values["u_lab"], cells)
     active = (phi > 0.5) & (u @ surface.tangent > 0)
     out = {"active_area": float(area[active].sum()), "granular_area": float(area[phi > 0.5].sum())}
+    passive = (phi > 0.5) & ~active
+    if omega and passive.any():
+        xc = cell_mean(x, cells)
+        w = frames.tumbler_rotation(omega)                               # Omega = w e_z in the lab
+        rigid = w * np.column_stack([-xc[:, 1], xc[:, 0]])              # Omega x x
+        wall_speed = (area * abs(omega) * np.linalg.norm(xc, axis=1))[passive].sum()
+        out["passive_departure"] = float((area * np.linalg.norm(u - rigid, axis=1))[passive].sum() / wall_speed)
 
     def mean(v):
         return float((area[active] * v[active]).sum() / area[active].sum()) if active.any() else float("nan")
