@@ -16,7 +16,8 @@ material:
   slip_ratio: 400.0              # thesis 3.2, as cases/drum.yaml
 physics:
   rheology:
-    theta_inertia: 0.1   # T1c, calibrated on the drum: thesis table 3.3's mid-chord h/d and M_p (docs/model.md)
+    theta_inertia: 1.0   # T1c: at the drum's 0.1 the default ADC failed at 27.9 s (grains frozen in the
+                         # long cone's apex hang there, then fall as a blob; README, Known limits)
 operation:
   rotation_speed: 0.3            # thesis table 3.2
 time:

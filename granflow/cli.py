@@ -99,8 +99,8 @@ def _run(case, args) -> int:
     run_dir = Path(args.resume or args.out or case.run_dir)
     status = Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
     if MPI.COMM_WORLD.rank == 0 and (run_dir / "summary.json").is_file():
-        if status == 0 and case.is_tumbler:
-            _report(run_dir)
+        if case.is_tumbler and (run_dir / "fields.h5").is_file():
+            _report(run_dir)           # a failed run's report covers the times it reached, and says so
         if case.is_silo and (run_dir / "outlet.csv").is_file():
             from .postprocess.silo import outlet_plot
             outlet_plot(run_dir, case.output.data)

@@ -7,6 +7,7 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 from __future__ import annotations
 
 import math
+import shutil
 import sys
 import time as wallclock
 from pathlib import Path
@@ -44,6 +45,22 @@ def output_expressions(model, names):
             "u_lab": lambda: frames.lab_velocity(
                 ctx.now["u"], ctx.const(frames.tumbler_rotation(case.operation.rotation_speed)), ctx.ops.x)}
     return {name: make[name]() for name in names}
+
+
+# What a run (and the reports after it) write into its folder: a fresh run in a used folder removes the
+# previous run's, so a failed run never leaves an older run's report, logs or plots beside its own.
+RUN_OUTPUTS = ("summary.json", "steps.csv", "run.log", "fields.xdmf", "fields.h5", "outlet.csv", "samples.csv",
+               "report.json", "tumbler.csv", "profiles.csv")
+RUN_OUTPUT_PATTERNS = ("fields_from_*", "plots", "checkpoint")
+
+
+def clear_previous_outputs(run_dir: Path) -> None:
+    paths = [run_dir / name for name in RUN_OUTPUTS] + [q for pat in RUN_OUTPUT_PATTERNS for q in run_dir.glob(pat)]
+    for path in paths:
+        if path.is_dir():
+            shutil.rmtree(path)
+        elif path.exists():
+            path.unlink()
 
 
 class Run:
@@ -161,6 +178,8 @@ class Run:
         rank = self.comm.rank
         if rank == 0:
             self.run_dir.mkdir(parents=True, exist_ok=True)
+            if not resume:
+                clear_previous_outputs(self.run_dir)
             (self.run_dir / "case.yaml").write_text(case.to_yaml())
         self.log(f"granflow run {case.name}: {self.cells} cells, {self.dofs} dofs, {self.comm.size} rank(s), "
                  f"blocks {', '.join(m.blocks)}")

@@ -125,3 +125,23 @@ def test_tumbler_report_compares_a_profile_data_file(tmp_path):
     bad.write_text("# synthetic\nfraction,depth\n0.62,0.0\n")
     proc = run_cli(["check", CASES / "drum.yaml", "--set", f"output.data={bad}"], cwd=tmp_path, check=False)
     assert proc.returncode == 2 and "output.data" in proc.stderr and "u_parallel" in proc.stderr
+
+
+def test_failed_run_stops_with_a_checkpoint_and_a_flagged_report(tmp_path):
+    """A step that keeps failing at dt_min stops the run (exit 3) with its message and a last good
+    checkpoint, writes no NaN fields, removes an earlier run's outputs from the folder, and its report
+    covers the times reached and says the run failed."""
+    out = drum_run(tmp_path, "run", 0.1)
+    assert json.loads((out / "report.json").read_text())["run_status"] == "completed"
+    proc = run_cli(["run", CASES / "drum.yaml", "--out", out, "--set", "time.end_time=0.5",
+                    "--set", "solver.max_speed=0.0065"] + COARSE_DRUM, cwd=tmp_path, check=False)
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "dt_min" in summary["message"], summary
+    assert 0.05 < summary["time"] < 0.5          # the bed passes 6.5 mm/s at ~0.22 s
+    assert (out / "checkpoint" / "state.json").is_file()
+    for name, values in last_fields(out).items():
+        assert np.all(np.isfinite(np.array(list(values.values())))), name
+    report = json.loads((out / "report.json").read_text())
+    assert report["run_status"] == "failed" and report["times"][1] <= summary["time"]
+    assert any("the run failed" in w for w in report["warnings"]), report["warnings"]

@@ -72,6 +72,11 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     summary["warnings"] = ([f"the free surface is spread over {spread:.1f} times the band of one sharp surface "
                             f"(air entrained into the bed, a broken-up interface): the measures are unreliable"]
                            if spread > SPREAD_WARNING else [])
+    run = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
+    summary["run_status"] = run.get("status")
+    if run.get("status") not in (None, "completed"):
+        summary["warnings"].append(f"the run {run['status']} at t = {run.get('time', t_end):.4g} s "
+                                   f"({run.get('message', '')}): the measures cover 0-{t_end:g} s only")
     _plots(run_dir, rows, profiles, series, omega, fractions)
     if measured is not None:
         summary["data_comparison"] = _compare_profiles(run_dir, profiles, measured, source)
