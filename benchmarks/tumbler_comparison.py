@@ -9,6 +9,7 @@ active depth against the rotation speed.
 Writes results/tumbler_comparison.{csv,json} and results/drum_speed_sweep.{csv,json,png}.
 
     .venv/bin/python benchmarks/tumbler_comparison.py [--jobs 2] [--set scene.mesh.size=0.009] [--part 1|2]
+        [--collect]   (part 1 from the member folders already run, e.g. after re-running one tumbler)
 """
 import argparse
 import csv
@@ -19,7 +20,7 @@ from pathlib import Path
 
 from _results import OUT, write_table
 
-from granflow.sweep import plan, run_members, sweep, write_results
+from granflow.sweep import plan, run_members, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = (0.3, 0.6, 0.9, 1.2)
@@ -30,14 +31,17 @@ def thesis_values():
         return {r["tumbler"]: r for r in csv.DictReader(line for line in f if not line.startswith("#"))}
 
 
-def tumblers(jobs, extra):
+def tumblers(jobs, extra, collect=False):
     out = OUT / "tumblers"
     common = list(extra)
     cases = [str(ROOT / "cases" / f"{n}.yaml") for n in ("drum", "sdc", "adc")]
-    sweep(cases, [], common, out, jobs)
+    members = plan(cases, [], common, out)
+    if not collect:
+        run_members(members, jobs)
+    write_results(members, out)
     thesis = thesis_values()
     rows = []
-    for m in plan(cases, [], common, out):
+    for m in members:
         s = json.loads((m.folder / "summary.json").read_text())
         report = m.folder / "report.json"
         a = json.loads(report.read_text())["averages"] if report.is_file() else {}
@@ -45,6 +49,11 @@ def tumblers(jobs, extra):
         row = {"tumbler": m.case.scene.family, "status": s["status"], "time": s["time"],
                "wall_time": s["wall_time"], "cells": s["cells"], "steps": s["steps"],
                "rejected_steps": s["rejected_steps"], "newton_mean": s["newton_iterations_per_step"]["mean"]}
+        row["theta_inertia"] = m.case.physics.rheology.theta_inertia
+        row["slip_ratio"] = m.case.material.slip_ratio
+        row["passive_departure"] = a.get("passive_departure")
+        row["angle_deg"] = a.get("angle_deg")
+        row["interface_spread"] = a.get("interface_spread")
         for key in ("h_over_d_0.2L", "h_over_d_0.5L", "h_over_d_0.8L", "mixing_potential", "active_fraction"):
             row[key] = a.get(key)
             row[f"thesis_{key}"] = float(t[key]) if t[key] else None
@@ -74,9 +83,10 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--set", dest="extra", action="append", default=[])
     ap.add_argument("--part", type=int, choices=(1, 2), default=None)
+    ap.add_argument("--collect", action="store_true", help="part 1: tabulate the member folders already run")
     args = ap.parse_args()
     if args.part in (None, 1):
-        tumblers(args.jobs, args.extra)
+        tumblers(args.jobs, args.extra, args.collect)
     if args.part in (None, 2):
         speeds(args.jobs, args.extra)
 

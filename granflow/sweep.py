@@ -106,7 +106,7 @@ def row_of(member: Member) -> Dict[str, object]:
     report = member.folder / "report.json"
     if report.is_file():
         averages = json.loads(report.read_text())["averages"]
-        for key in ("angle_deg", "active_fraction", "mixing_potential", "mean_inertial_number",
+        for key in ("angle_deg", "active_fraction", "mixing_potential", "mean_inertial_number", "passive_departure",
                     "h_over_d_0.2L", "h_over_d_0.5L", "h_over_d_0.8L", "h_0.5L"):
             row[key] = averages.get(key)
     return row
