@@ -77,14 +77,14 @@ def test_serial_and_two_ranks_agree(tmp_path):
 
 
 def test_drum_yields_and_flows_down_slope(tmp_path):
-    """Coarse drum at 0.3 rad/s, 3 s: the bed has yielded (surface past 15 degrees and flowing). In the lab
-    frame the surface velocity points down-slope at 0.2, 0.5 and 0.8 L, the surface angle lies between
-    15 and 45 degrees and the zero-velocity line lies inside the bed."""
+    """Coarse drum at 0.3 rad/s, 5.5 s: the bed is lifted to ~44 degrees, yields in a first avalanche at
+    ~4 s and then rolls. In the lab frame the surface velocity points down-slope at 0.2, 0.5 and 0.8 L,
+    the surface angle lies between 15 and 45 degrees and the zero-velocity line lies inside the bed."""
     from granflow.postprocess.fields import FieldSeries
     from granflow.postprocess.tumbler import surface_measures
 
     out = tmp_path / "drum"
-    run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet", "--set", "time.end_time=3.0",
+    run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet", "--set", "time.end_time=5.5",
              "--set", "scene.mesh.size=0.01", "--set", "scene.mesh.surface_size=null",
              "--set", "physics.rheology.theta_initial=1.2", "--set", "output.interval=0.5"], cwd=tmp_path)
     summary = json.loads((out / "summary.json").read_text())
