@@ -135,8 +135,9 @@ def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface,
     """Active region: granular cells (phi > 1/2) whose lab velocity points down-slope (u_lab . t > 0).
     Returns its area A_a, and the area-weighted mean theta, speed |u_lab| and inertial number in it.
     With the rotation speed omega, also the passive region's departure from rigid rotation,
-    int |u_lab - Omega x x| dA / int |Omega| r dA over the rest of the bed (frames.tumbler_rotation): 0 when it turns with the
-    tumbler, 1 when it stands still in the lab. x and u_lab in the lab frame (rotation about the origin)."""
+    int |u_lab - Omega x x| dA / int |Omega| r dA over the rest of the bed (Omega from
+    frames.tumbler_rotation): 0 when it turns with the tumbler, 1 when it stands still in the lab.
+    x and u_lab in the lab frame (rotation about the origin)."""
     area = cell_areas(x, cells)
     phi = cell_mean(values["phi"], cells)
     u = cell_mean(values["u_lab"], cells)
