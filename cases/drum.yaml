@@ -14,7 +14,8 @@ material:
   eta0: 4.0              # thesis table 3.1
   k0: 4.0                # thesis table 3.1
   slip_ratio: 400.0      # thesis 3.2: "300 instead of 400" for the validation drum, so 400 here
-                         # (table 3.1 prints 4; at 4 the layer was 1.5x thicker: README, Known limits)
+                         # (table 3.1 prints 4; with theta_inertia 1, 4 gave a 1.5x thicker layer;
+                         # with 0.1 the two agree within 10 % on a 9 mm screen: README)
 physics:
   rheology:
     theta_inertia: 0.1   # T1c, calibrated on the drum: thesis table 3.3's mid-chord h/d and M_p (docs/model.md)
