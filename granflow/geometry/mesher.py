@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Optional
@@ -121,7 +122,9 @@ def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
         gmsh.model.mesh.generate(2)
         gmsh.model.mesh.optimize("Laplace2D")
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.msh")
+        # a name of this process's own: sweep members building the same cached mesh at once must not
+        # move each other's file away (the atomic replace leaves one complete copy either way)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.msh")
         gmsh.write(str(tmp))
         tmp.replace(path)
     finally:
