@@ -148,8 +148,8 @@ def active_layer(x, cells, values: Dict[str, np.ndarray], surface: Surface,
         xc = cell_mean(x, cells)
         w = frames.tumbler_rotation(omega)                               # Omega = w e_z in the lab
         rigid = w * np.column_stack([-xc[:, 1], xc[:, 0]])              # Omega x x
-        wall_speed = (area * abs(omega) * np.linalg.norm(xc, axis=1))[passive].sum()
-        out["passive_departure"] = float((area * np.linalg.norm(u - rigid, axis=1))[passive].sum() / wall_speed)
+        rigid_speed = (area * abs(omega) * np.linalg.norm(xc, axis=1))[passive].sum()      # int |Omega| r dA
+        out["passive_departure"] = float((area * np.linalg.norm(u - rigid, axis=1))[passive].sum() / rigid_speed)
 
     def mean(v):
         return float((area[active] * v[active]).sum() / area[active].sum()) if active.any() else float("nan")
