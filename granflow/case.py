@@ -277,8 +277,25 @@ def _cross_checks(case: Case, source: str) -> None:
             fail("physics.segregation", "needs physics.flow (the shear rate drives percolation)")
     elif mat.mixture_diameter:
         fail("material.mixture_diameter", "needs physics.segregation: true (no omega field otherwise)")
+    rh = ph.rheology
+    needs_theta = schema.LAW_NEEDS_TEMPERATURE[rh.law]
+    if ph.temperature is None:
+        ph["temperature"] = needs_theta and ph.flow
+    elif ph.temperature and not needs_theta:
+        fail("physics.temperature", f"the rheology law {rh.law!r} has no granular temperature: set it false "
+             "or leave it out")
+    for key, value in schema.LAW_DEFAULTS[rh.law].items():
+        if rh[key] is None:
+            rh[key] = value
     if ph.temperature and not ph.flow:
         fail("physics.temperature", "needs physics.flow: true")
+    if mat.side_wall_friction is not None:
+        if case.is_silo and sc.axisymmetric:
+            fail("material.side_wall_friction", "acts across the depth of a planar (quasi-2D) cell; an "
+                 "axisymmetric silo has no front and back walls")
+        if case.operation.planar_depth is None:
+            fail("operation.planar_depth", "required with material.side_wall_friction: the cell depth W "
+                 "(a number > 0, m) across which the walls' friction acts")
     if case.is_silo and not ph.interface:
         fail("physics.interface", "a discharging silo has a moving free surface: must be true")
 

@@ -17,7 +17,13 @@ SILOS = ("silo", "tall_silo")
 REGIMES = ("funnel", "mass")
 PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_theory", "bridgwater")
 CONCENTRATION_FACTORS = ("one_minus_omega", "critical_fraction")
-OUTLET_MODES = ("rate", "beverloo")
+OUTLET_MODES = ("rate", "beverloo", "free")
+RHEOLOGY_LAWS = ("artoni_theta", "mu_I")
+MU_I_REGULARISATIONS = ("barker_gray", "none")
+# What each rheology law needs of the other blocks and which defaults it changes (applied in case.resolve):
+# artoni_theta's viscosity is a function of theta (T1); mu_I's of p and |gamma_dot| only.
+LAW_NEEDS_TEMPERATURE = {"artoni_theta": True, "mu_I": False}
+LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0}, "mu_I": {"eta_min": 0.0}}
 FIELD_NAMES = ("u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number", "omega",
                "fines", "mean_diameter")
 
@@ -199,6 +205,13 @@ MATERIAL: Dict[str, Param] = {
             source="thesis table 3.1"),
     "slip_ratio": F(4.0, "-", "Navier slip length over particle diameter lambda/d", gt=0,
                     source="thesis table 3.1 (300 for the Ding validation drum)"),
+    "side_wall_friction": F(None, "-", "planar cases: friction coefficient mu_w of the front and back walls "
+                            "of a quasi-2D cell of depth operation.planar_depth W, the body force "
+                            "-mu_w p (2/W) u/|u| (Jop, Forterre & Pouliquen 2005); null = no side walls", ge=0,
+                            optional=True, source="Jop, Forterre & Pouliquen (2005)"),
+    "side_wall_slip_speed": F(1e-3, "m/s", "u_s of the regularised direction u/sqrt(|u|^2 + u_s^2) of the side-wall "
+                              "friction: below u_s it acts as a drag mu_w p (2/W)/u_s", gt=0,
+                              source="assumption: small against the flows of interest (cm/s to m/s)"),
     "air_density": F(1.2, "kg/m^3", "air density rho_a", gt=0),
     "air_viscosity": F(1.8e-5, "Pa s", "air viscosity eta_a (raise for conditioning; report it)", gt=0),
     "air_bulk_viscosity": F(1.8e-5, "Pa s", "closed tumblers: air gets p = -zeta_a div u so its pressure "
@@ -210,11 +223,30 @@ MATERIAL: Dict[str, Param] = {
 }
 
 RHEOLOGY: Dict[str, Param] = {
+    "law": S("artoni_theta", "granular rheology: artoni_theta, eta_g(theta) with the granular temperature T1 "
+             "(the thesis's model, R1); mu_I, the local mu(I) law (R2) with no temperature field",
+             choices=RHEOLOGY_LAWS, source="thesis ch. 2 (artoni_theta); Jop, Forterre & Pouliquen 2006 (mu_I)"),
+    "mu_s": F(0.38, "-", "mu_I: static friction coefficient mu_s = tan(20.9 deg)", gt=0,
+              source="Jop, Forterre & Pouliquen (2006), glass beads d = 0.5 mm"),
+    "mu_2": F(0.64, "-", "mu_I: limiting friction coefficient mu_2 = tan(32.76 deg) at large I", gt=0,
+              source="Jop, Forterre & Pouliquen (2006), glass beads"),
+    "I_0": F(0.279, "-", "mu_I: inertial number scale I_0 of mu(I)", gt=0,
+             source="Jop, Forterre & Pouliquen (2006), glass beads"),
+    "mu_infinity": F(0.0, "-", "mu_I: coefficient of the I^2 term of Barker & Gray's extended curve "
+                     "(mu_s I_0 + mu_2 I + mu_inf I^2)/(I_0 + I); 0 = Jop et al.'s law", ge=0,
+                     source="Barker & Gray (2017) eq. 6.2 (they use 0.05 for well-posedness at high I)"),
+    "regularisation": S("barker_gray", "mu_I: below the well-posed range (I < I_1) mu(I) = sqrt(alpha/ln(A/I)) "
+                        "(barker_gray: no yield, exponentially slow creep below mu_s) or the unregularised law "
+                        "(none: a yield stress held by the eta_max cap)", choices=MU_I_REGULARISATIONS,
+                        source="Barker & Gray (2017), eqs 6.3-6.4"),
+    "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
+                              source="Barker & Gray (2017)"),
     "eta_max": F(1.0e5, "Pa s", "smooth cap of eta_g(theta) (static material creeps at ~mu p/eta_max)",
                  gt=0, source="assumption (model.md): measure its effect"),
-    "eta_min": F(1.0, "Pa s", "smooth lower bound of eta_g: unconfined granular films at walls cannot turn "
-                 "water-like and run away", ge=0,
-                 source="assumption: an order below the flowing zones' 10-100 Pa s (model.md); measure its effect"),
+    "eta_min": F(None, "Pa s", "smooth lower bound of eta_g: unconfined granular films at walls cannot turn "
+                 "water-like and run away; null = the law's default (artoni_theta 1, mu_I 0: its flowing layers "
+                 "are at ~1 Pa s)", ge=0, optional=True,
+                 source="assumption: an order below the flowing zones' 10-100 Pa s of artoni_theta (model.md)"),
     "shear_rate_floor": F(1.0e-3, "1/s", "gamma_dot_0 in |gamma_dot| = sqrt(2D:D + gamma_dot_0^2)", gt=0,
                           source="model.md default"),
     "theta_min": F(0.05, "m^2/s^2", "lower bound kept on theta", gt=0,
@@ -282,7 +314,8 @@ INTERFACE: Dict[str, Param] = {
 
 PHYSICS: Dict[str, Any] = {
     "flow": B(True, "mass + momentum (M1, M2)"),
-    "temperature": B(True, "granular temperature (T1)"),
+    "temperature": Param("bool", None, "-", "granular temperature (T1); null = as the rheology law needs "
+                         "(artoni_theta yes, mu_I no)", optional=True),
     "interface": B(True, "level set phi (L1); off means the domain is all granular"),
     "segregation": B(False, "fines fraction omega (S1, S2)"),
     "gravity": F(9.81, "m/s^2", "|g|", gt=0),
@@ -300,7 +333,8 @@ OPERATION: Dict[str, Param] = {
                      choices=OUTLET_MODES),
     "outlet_rate": F(None, "m^3/s", "silos: imposed volumetric rate; null = regime default "
                      "(2.2e-5 funnel, 1.5e-4 mass, thesis 5.2)", gt=0, optional=True),
-    "planar_depth": F(None, "m", "planar silos: the depth the rate is per; null = the silo diameter",
+    "planar_depth": F(None, "m", "planar cases: the cell depth W that rates are per and that side-wall "
+                      "friction acts across; null = the silo diameter (not allowed with side-wall friction)",
                       gt=0, optional=True),
     "beverloo_C": F(0.58, "-", "Beverloo coefficient C", gt=0, source="Nedderman (2005)"),
     "beverloo_k": F(1.5, "-", "Beverloo empty-annulus coefficient k", ge=0, source="Nedderman (2005)"),

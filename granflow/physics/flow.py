@@ -33,6 +33,8 @@ def residual(ctx, mix):
     F_momentum = (rho * ufl.dot(acceleration, v) + ufl.inner(sigma, ops.strain(v))
                   - ufl.dot(body, v)) * w * dx                                        # (M2)
     F_momentum += wall_slip(ctx, mix, u, p, v, q)
+    if case.material.side_wall_friction is not None:
+        F_momentum += ufl.dot(side_wall_friction(ctx, mix, u), v) * w * dx                 # (M2w)
 
     F_mass = -q * ops.div(u) * w * dx                                                 # (M1)
     if case.is_tumbler and "phi" in ctx.now:
@@ -45,6 +47,19 @@ def residual(ctx, mix):
 
     s = ctx.scales
     return (1.0 / (s.density * s.gravity)) * F_momentum + (s.length / s.velocity) * F_mass
+
+
+def side_wall_friction(ctx, mix, u):
+    """The friction of the front and back walls of a quasi-2D cell of depth W on the depth-averaged flow
+    (Jop, Forterre & Pouliquen 2005): a force per volume mu_w p+ (2/W) u/|u| against the motion relative
+    to the walls (in a tumbler's frame the walls turn with it, so relative to them is u), where granular.
+    |u| is regularised by the slip speed u_s: below it the friction is a drag mu_w p+ (2/W) u/u_s."""
+    mat = ctx.case.material
+    mu_w = ctx.const(mat.side_wall_friction)
+    depth = ctx.const(ctx.case.operation.planar_depth)
+    u_s = ctx.const(mat.side_wall_slip_speed)
+    direction = u / ufl.sqrt(ufl.dot(u, u) + u_s ** 2)
+    return mix.phi * mu_w * mix.p_plus * (2.0 / depth) * direction
 
 
 def wall_slip(ctx, mix, u, p, v, q):

@@ -2,7 +2,7 @@
 granular viscosity (R1), strain rate, shear rate, positive pressure and particle diameter."""
 from __future__ import annotations
 
-from ..closures import rheology
+from ..closures import mu_of_I, rheology
 
 
 class Mixture:
@@ -39,11 +39,18 @@ class Mixture:
             self.theta = now["theta"]
         else:
             self.theta = c(rh.theta_initial)
-        self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
-                                                 self.theta_star, self.eta_max, self.theta_min,
-                                                 self.eta_min)                                   # (R1)
-        self.eta = rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)          # (P2)
         self.p_plus = rheology.positive_part(now["p"], self.p_floor) if "p" in now else None
+        self.particle_density = c(mat.density / mat.solid_fraction)
+        if rh.law == "mu_I" and self.p_plus is None:
+            self.eta_g = None          # mu(I) needs the pressure: no viscosity without the flow block
+        elif rh.law == "mu_I":
+            self.eta_g = self.eta_min + mu_of_I.viscosity(self.shear, self.p_plus, self.diameter,
+                                                          self.particle_density, rh, self.eta_max)  # (R2)
+        else:
+            self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
+                                                     self.theta_star, self.eta_max, self.theta_min,
+                                                     self.eta_min)                               # (R1)
+        self.eta = None if self.eta_g is None else rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)  # (P2)
         self.conductivity = self.k0 * self.rho_g * self.diameter ** 2                    # k' = k0 rho_g d^2
         # Closed tumblers: the weight of the air pressure relief (flow.py): 1 in pure air (phi < phi_r),
         # 0 where there is granular material.
