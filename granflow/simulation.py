@@ -50,7 +50,7 @@ def output_expressions(model, names):
 # What a run (and the reports after it) write into its folder: a fresh run in a used folder removes the
 # previous run's, so a failed run never leaves an older run's report, logs or plots beside its own.
 RUN_OUTPUTS = ("summary.json", "steps.csv", "run.log", "fields.xdmf", "fields.h5", "outlet.csv", "samples.csv",
-               "report.json", "tumbler.csv", "profiles.csv")
+               "report.json", "tumbler.csv", "profiles.csv", "axis_profiles.csv")
 RUN_OUTPUT_PATTERNS = ("fields_from_*", "plots", "checkpoint")
 
 

@@ -125,3 +125,19 @@ def test_interface_spread_of_a_sharp_and_of_a_broken_surface(drum_mesh):
     broken = phi.copy()
     broken[(phi < 0.01) & (np.sin(200 * x[:, 0]) * np.sin(200 * x[:, 1]) > 0.3)] = 0.5
     assert interface_spread(x, cells, broken, surface.length, 0.002) > SPREAD_WARNING
+
+
+def test_dem_measures_along_the_line_through_the_axis(drum_mesh):
+    """The DEM's measures (dynamic angle from the bed's centroid, flowing-layer depth and surface speed on
+    the line through the axis normal to the surface): a circular segment's centroid lies on that normal, so
+    the angle is BETA, the surface |LEVEL| cos(BETA) from the axis, delta = H0 and the surface speed U."""
+    from granflow.postprocess.tumbler import axis_line_measures
+
+    x, cells = drum_mesh
+    values = synthetic_lab_fields(x)
+    m = axis_line_measures(x, cells, values["u_lab"], values["phi"])
+    print({k: m[k] for k in ("dynamic_angle", "surface_distance", "flowing_layer_depth", "surface_speed")})
+    assert m["dynamic_angle"] == pytest.approx(math.degrees(BETA), abs=0.5)   # phi's cell means at the wall
+    assert m["surface_distance"] == pytest.approx(abs(LEVEL) * math.cos(BETA), rel=0.02)
+    assert m["flowing_layer_depth"] == pytest.approx(H0, rel=0.03)
+    assert m["surface_speed"] == pytest.approx(U, rel=0.03)

@@ -14,7 +14,7 @@ from ..case import load_case
 from ..physics.interface import thickness
 from .fields import FieldSeries
 from .measured import read_columns
-from .tumbler import (active_depth, active_layer, chord_profile, inertial_regime, interface_spread, main_surface,
+from .tumbler import (active_depth, active_layer, axis_line_measures, chord_profile, inertial_regime, interface_spread, main_surface,
                       mixing_potential, to_lab)
 
 # a free surface whose 0.1 < phi < 0.9 band is this many times that of one sharp surface is flagged
@@ -35,6 +35,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     eps = thickness(case)
     rows: List[Dict[str, float]] = []
     profiles: List[Dict[str, float]] = []
+    axis_profiles: List[Dict[str, float]] = []      # along the line through the axis normal to the surface
     area0 = None
     for i, t in enumerate(series.times):
         values = series.at(i)
@@ -50,6 +51,10 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
                "mean_inertial_number": layer.get("mean_inertial_number", math.nan),
                "passive_departure": layer.get("passive_departure", math.nan),
                "interface_spread": interface_spread(xl, series.cells, values["phi"], surface.length, eps)}
+        axis_line = axis_line_measures(xl, series.cells, lab["u_lab"], values["phi"])
+        row.update({k: axis_line[k] for k in ("dynamic_angle", "flowing_layer_depth", "surface_speed")})
+        axis_profiles += [{"t": t, "depth": a, "u_parallel": b}
+                          for a, b in zip(axis_line["depth"], axis_line["u_parallel"])]
         row["mixing_potential"] = mixing_potential(row["active_fraction"], row["mean_theta"], row["mean_speed"])
         for f in fractions:
             s, ux, depth = chord_profile(surface, xl, series.cells, lab["u_lab"], values["phi"], f)
@@ -60,6 +65,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
         rows.append(row)
     _write_csv(run_dir / "tumbler.csv", rows)
     _write_csv(run_dir / "profiles.csv", profiles)
+    _write_csv(run_dir / "axis_profiles.csv", axis_profiles)
     period = 2 * math.pi / abs(omega) if omega else math.inf
     t_end = series.times[-1]
     window = [r for r in rows if r["t"] >= t_end - 2 * period] or rows

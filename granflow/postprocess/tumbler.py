@@ -120,6 +120,46 @@ def profile_rows(measures: Dict[str, object]) -> List[Dict[str, float]]:
     return rows
 
 
+def axis_line_measures(x, cells, u_lab, phi, samples: int = 400) -> Dict[str, object]:
+    """The DEM's measures (shared/reference/dem/README.md), in the lab frame with the axis at the origin:
+    - dynamic_angle: the angle from the vertical of the line from the axis to the bed's centroid (for a
+      flat surface the surface's inclination);
+    - along that line, the free surface (phi = 1/2, first crossing from the axis), the flowing-layer depth
+      delta (surface to the first zero of the surface-parallel velocity, positive down-slope) and the
+      surface speed (the surface-parallel velocity at the surface).
+    Returns those, and the profile: distance below the surface [m] and u_parallel [m/s]."""
+    area = cell_areas(x, cells)
+    granular = cell_mean(phi, cells) > 0.5
+    centroid = (area[granular, None] * cell_mean(x, cells)[granular]).sum(axis=0) / area[granular].sum()
+    n = centroid / np.linalg.norm(centroid)                   # from the axis into the bed
+    tangent = np.array([n[1], -n[0]])
+    if tangent[1] > 0:                                       # down-slope
+        tangent = -tangent
+    angle = float(np.degrees(np.arctan2(abs(n[0]), -n[1])))
+    reach = float(np.max(np.linalg.norm(x, axis=1)))
+    s = np.linspace(0.0, reach, samples)
+    pts = s[:, None] * n[None, :]
+    f_phi, f_u = interpolator(x, cells, phi), interpolator(x, cells, u_lab)
+    phi_s = f_phi(pts)
+    u_par = f_u(pts) @ tangent
+    out = {"dynamic_angle": angle, "flowing_layer_depth": float("nan"), "surface_speed": float("nan"),
+           "surface_distance": float("nan"), "depth": [], "u_parallel": []}
+    above = np.where(np.isfinite(phi_s) & (phi_s >= 0.5))[0]
+    if above.size == 0 or above[0] == 0:
+        return out
+    i = above[0]
+    s_surf = s[i - 1] + (s[i] - s[i - 1]) * (0.5 - phi_s[i - 1]) / (phi_s[i] - phi_s[i - 1])
+    below = (s >= s_surf) & np.isfinite(u_par)
+    depth = np.concatenate([[0.0], s[below] - s_surf])
+    u = np.concatenate([[float(np.interp(s_surf, s[np.isfinite(u_par)], u_par[np.isfinite(u_par)]))], u_par[below]])
+    out.update(surface_distance=float(s_surf), surface_speed=float(u[0]), depth=depth.tolist(),
+               u_parallel=u.tolist())
+    delta = active_depth(depth, u)
+    if delta is not None:
+        out["flowing_layer_depth"] = delta
+    return out
+
+
 REGIMES = ((1e-3, "quasi-static"), (1e-1, "dense"), (float("inf"), "collisional"))    # thesis eq. 3.10
 
 
