@@ -14,6 +14,8 @@ material:
   solid_fraction: 0.52     # DEM: bulk solid fraction (mu(I)'s I uses the particle density 2500)
   slip_ratio: 0.5          # DEM: no slip at the cylinder (deep in the bed u = omega r to 0.1 %): half a grain
   side_wall_friction: 0.4  # DEM: particle-wall friction of the end walls
+  air_viscosity: 1.0e-3    # as the thesis silo cases: conditioning against the bed's eta_max (measured: the
+                           # 3 mm screen ran at dt_max with 1 Newton iteration before the bed yielded)
 physics:
   rheology:
     law: mu_I              # mu_s, mu_2, I_0: the schema's Jop et al. (2006) glass-bead values

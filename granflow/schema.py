@@ -23,7 +23,7 @@ MU_I_REGULARISATIONS = ("barker_gray", "none")
 # What each rheology law needs of the other blocks and which defaults it changes (applied in case.resolve):
 # artoni_theta's viscosity is a function of theta (T1); mu_I's of p and |gamma_dot| only.
 LAW_NEEDS_TEMPERATURE = {"artoni_theta": True, "mu_I": False}
-LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0}, "mu_I": {"eta_min": 0.0}}
+LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0, "eta_max": 1.0e5}, "mu_I": {"eta_min": 0.0, "eta_max": 1.0e4}}
 FIELD_NAMES = ("u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number", "omega",
                "fines", "mean_diameter")
 
@@ -126,7 +126,7 @@ GEOMETRY: Dict[str, Dict[str, Param]] = {
                       source="assumption (scenes.md)"),
         "cylinder_height": F(0.2, "m", "height of the vertical section above the hopper", gt=0,
                              source="assumption: room for ~1 L of fill plus air"),
-        "hopper_half_angle": F(60.0, "deg", "hopper half-angle from the vertical", gt=0, lt=90,
+        "hopper_half_angle": F(60.0, "deg", "hopper half-angle from the vertical; 90 = flat bottom", gt=0, le=90,
                                source="assumption (scenes.md): 60 funnel, 15 mass"),
         "outlet_width": F(0.012, "m", "outlet diameter (planar: width)", gt=0,
                           source="assumption (scenes.md): 12 mm funnel, 25 mm mass"),
@@ -138,8 +138,8 @@ GEOMETRY: Dict[str, Dict[str, Param]] = {
                       source="assumption (scenes.md)"),
         "cylinder_height": F(0.6, "m", "height of the vertical section above the hopper", gt=0,
                              source="assumption (scenes.md)"),
-        "hopper_half_angle": F(None, "deg", "hopper half-angle from the vertical; null = flat bottom",
-                               gt=0, lt=90, optional=True,
+        "hopper_half_angle": F(None, "deg", "hopper half-angle from the vertical; 90 or null = flat bottom",
+                               gt=0, le=90, optional=True,
                                source="assumption (scenes.md): funnel flat bottom, mass 15 deg"),
         "outlet_width": F(0.02, "m", "outlet diameter (planar: width)", gt=0,
                           source="assumption (scenes.md): 20 mm funnel, 30 mm mass"),
@@ -241,8 +241,10 @@ RHEOLOGY: Dict[str, Param] = {
                         source="Barker & Gray (2017), eqs 6.3-6.4"),
     "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
                               source="Barker & Gray (2017)"),
-    "eta_max": F(1.0e5, "Pa s", "smooth cap of eta_g(theta) (static material creeps at ~mu p/eta_max)",
-                 gt=0, source="assumption (model.md): measure its effect"),
+    "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "
+                 "default (artoni_theta 1e5, mu_I 1e4)", gt=0, optional=True,
+                 source="assumption (model.md): measure its effect; mu_I at 1e5 (3 mm DEM drum): Newton stalled "
+                        "at its round-off floor and dt fell to 5e-5 s by t = 0.06 s; at 1e4 dt_max, 1 iteration"),
     "eta_min": F(None, "Pa s", "smooth lower bound of eta_g: unconfined granular films at walls cannot turn "
                  "water-like and run away; null = the law's default (artoni_theta 1, mu_I 0: its flowing layers "
                  "are at ~1 Pa s)", ge=0, optional=True,
@@ -329,7 +331,9 @@ PHYSICS: Dict[str, Any] = {
 OPERATION: Dict[str, Param] = {
     "rotation_speed": F(0.3, "rad/s", "tumblers: rotation speed omega (sign sets the sense)",
                         source="thesis table 3.2"),
-    "outlet_mode": S("rate", "silos: outlet velocity from an imposed rate or Beverloo's law",
+    "outlet_mode": S("rate", "silos: outlet velocity from an imposed rate (rate) or Beverloo's law (beverloo), or a "
+                     "free orifice open to the atmosphere (free: traction free, the rate emerges from the flow; "
+                     "air drawn in carries no grains)",
                      choices=OUTLET_MODES),
     "outlet_rate": F(None, "m^3/s", "silos: imposed volumetric rate; null = regime default "
                      "(2.2e-5 funnel, 1.5e-4 mass, thesis 5.2)", gt=0, optional=True),

@@ -312,10 +312,12 @@ class Run:
                     stop_reason = "stop_fraction"
                     break
                 if stalled:
-                    message = (f"discharge stalled at {outlet.fraction_discharged:.3f} discharged: the granular "
-                               f"outflow fell to {granular_rate / imposed_rate:.1%} of the discharge rate "
-                               f"(operation.stall_fraction = {case.operation.stall_fraction:g}); the outlet "
-                               f"draws air")
+                    free = case.operation.outlet_mode == "free"
+                    message = (f"discharge {'ended' if free else 'stalled'} at {outlet.fraction_discharged:.3f} "
+                               f"discharged: the granular outflow fell to {granular_rate / imposed_rate:.1%} of "
+                               f"the {'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
+                               f"= {case.operation.stall_fraction:g}); "
+                               + ("the rest stands in dead zones" if free else "the outlet draws air"))
                     stop_reason = "stalled"
                     break
         except StepFailure as exc:

@@ -35,6 +35,18 @@ def test_defaults_filled_and_regime_defaults():
     assert "omega" not in drum.output.fields and "u_lab" in drum.output.fields
 
 
+def test_law_defaults():
+    """The rheology law decides the temperature block and its own eta bounds, in one place (schema)."""
+    thesis = load_case(CASES / "drum.yaml")
+    assert thesis.physics.temperature and thesis.physics.rheology.eta_max == 1e5
+    assert thesis.physics.rheology.eta_min == 1.0
+    mu_I = load_case(CASES / "drum.yaml", ["physics.rheology.law=mu_I"])
+    assert not mu_I.physics.temperature and "theta" not in mu_I.output.fields
+    assert mu_I.physics.rheology.eta_max == 1e4 and mu_I.physics.rheology.eta_min == 0.0
+    given = load_case(CASES / "drum.yaml", ["physics.rheology.law=mu_I", "physics.rheology.eta_max=3e4"])
+    assert given.physics.rheology.eta_max == 3e4
+
+
 def test_override_sets_nested_value():
     case = load_case(CASES / "drum.yaml", ["scene.mesh.size=0.01", "operation.rotation_speed=1.2",
                                            "output.directory=/tmp/x"])
@@ -68,7 +80,14 @@ MALFORMED = [
     ("fine_not_finer", DRUM + "material: {fine_diameter: 0.002, coarse_diameter: 0.001}\n", [],
      "material.fine_diameter", "smaller"),
     ("hopper_angle_90", "scene: {family: silo, geometry: {hopper_half_angle: 95}}\n", [],
-     "scene.geometry.hopper_half_angle", "< 90"),
+     "scene.geometry.hopper_half_angle", "<= 90"),
+    ("side_walls_without_depth", DRUM + "material: {side_wall_friction: 0.4}\n", [], "operation.planar_depth",
+     "required"),
+    ("side_walls_axisymmetric", "scene: {family: silo, axisymmetric: true}\nmaterial: {side_wall_friction: 0.4}\n"
+     "operation: {planar_depth: 0.005}\n", [], "material.side_wall_friction", "axisymmetric"),
+    ("temperature_with_mu_I", DRUM + "physics: {temperature: true, rheology: {law: mu_I}}\n", [],
+     "physics.temperature", "no granular temperature"),
+    ("unknown_law", DRUM + "physics: {rheology: {law: bingham}}\n", [], "physics.rheology.law", "mu_I"),
     ("end_time_zero", DRUM + "time: {end_time: 0}\n", [], "time.end_time", "> 0"),
     ("unknown_closure", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, coarse_diameter: 0.002}\n"
      "physics: {segregation: true, segregation_params: {percolation: {law: hajra}}}\n", [],

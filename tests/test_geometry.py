@@ -65,6 +65,17 @@ def test_exact_outlines_by_hand():
     assert math.isclose(sdc.area(), 0.16 * 0.04 + 2 * cone * (0.16 + 0.025) / 2)
 
 
+def test_flat_bottom_is_hopper_angle_90():
+    """hopper_half_angle 90 is a flat bottom in both silo families: a rectangle with the outlet slot."""
+    for family in ("silo", "tall_silo"):
+        case = load_case(CASES / "dem_silo_flat.yaml", [f"scene.family={family}"])
+        shape = scene_outline(case)
+        g = case.scene.geometry
+        assert hopper_height(g) == 0.0
+        assert math.isclose(shape.fill_volume(), g.diameter * g.fill_level, rel_tol=1e-12)   # per unit depth
+        assert min(y for _, y in shape.vertices) == 0.0 and shape.edge_names[0] == "outlet"
+
+
 def test_mesh_cache_reused(tmp_path):
     case = load_case(CASES / "drum.yaml", ["scene.mesh.size=0.02", "scene.mesh.surface_size=null"])
     first = build_mesh(case, MPI.COMM_WORLD, tmp_path)

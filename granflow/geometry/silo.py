@@ -10,9 +10,9 @@ from .shapes import Outline
 
 
 def hopper_height(g) -> float:
-    """Height of the hopper (0 for a flat bottom, hopper_half_angle null)."""
+    """Height of the hopper (0 for a flat bottom: hopper_half_angle 90, or null)."""
     angle = g.get("hopper_half_angle")
-    if angle is None:
+    if angle is None or angle >= 90.0:
         return 0.0
     return 0.5 * (g.diameter - g.outlet_width) / math.tan(math.radians(angle))
 

@@ -85,7 +85,8 @@ def wall_slip(ctx, mix, u, p, v, q):
 
 
 def dirichlet_conditions(ctx, W, flow_index: int):
-    """Strong conditions: plug-flow outlet velocity (silos) and u_r = 0 on the symmetry axis."""
+    """Strong conditions: plug-flow outlet velocity (silos with an imposed or Beverloo rate; a free
+    orifice is traction free, sigma.n = 0, its natural condition) and u_r = 0 on the symmetry axis."""
     case = ctx.case
     bcs = []
     fdim = ctx.mesh.topology.dim - 1
@@ -94,7 +95,7 @@ def dirichlet_conditions(ctx, W, flow_index: int):
         facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["axis"]]
         dofs = fem.locate_dofs_topological(Wu.sub(0), fdim, facets)
         bcs.append(fem.dirichletbc(PETSc.ScalarType(0.0), dofs, Wu.sub(0)))
-    if case.is_silo and ctx.has_boundary("outlet"):
+    if case.is_silo and ctx.has_boundary("outlet") and case.operation.outlet_mode != "free":
         facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["outlet"]]
         Vu, _ = Wu.collapse()
         u_out = fem.Function(Vu)

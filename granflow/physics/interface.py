@@ -9,6 +9,7 @@ import numpy as np
 import ufl
 
 from ..closures import rheology
+from .outlet import outflow_velocity
 
 # phi (1 - phi) below this counts as a pure phase in the escape flux's mixing measure m.
 MIXED_FLOOR = 1e-3
@@ -80,7 +81,7 @@ def residual(ctx, mix):
          - ufl.dot(u * phi + reinitialisation_flux(ctx) + escape_flux(ctx), ufl.grad(s))) * w * ctx.dx  # (L1, L1e)
     nf = ufl.FacetNormal(ctx.mesh)
     if ctx.has_boundary("outlet"):
-        F += phi * ufl.dot(u, nf) * s * w * ctx.ds("outlet")
+        F += phi * outflow_velocity(ctx) * s * w * ctx.ds("outlet")
     if ctx.has_boundary("top"):
         F += phi * ufl.max_value(ufl.dot(u, nf), 0.0) * s * w * ctx.ds("top")   # inflow carries phi = 0
     return (ctx.scales.length / ctx.scales.velocity) * F

@@ -179,9 +179,10 @@ class Model:
             hook(t)
 
     def outlet_flux(self, expr) -> float:
-        """int expr u.n over the outlet (2 pi r weight when axisymmetric), reduced over ranks."""
-        n = ufl.FacetNormal(self.mesh)
-        form = fem.form(expr * ufl.dot(self.ctx.now["u"], n) * self.ctx.ops.volume_weight * self.ctx.ds("outlet"))
+        """int expr u.n over the outlet (2 pi r weight when axisymmetric), reduced over ranks; u.n the
+        transport's outflow velocity (what enters a free orifice carries no grains)."""
+        from .outlet import outflow_velocity
+        form = fem.form(expr * outflow_velocity(self.ctx) * self.ctx.ops.volume_weight * self.ctx.ds("outlet"))
         return self.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
     def integral(self, expr) -> float:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import ufl
 
 
 def planar_depth(case) -> float:
@@ -16,16 +17,31 @@ def planar_depth(case) -> float:
 
 
 def discharge_rate(case, axisymmetric: bool) -> float:
-    """Volumetric discharge rate Q [m^3/s]."""
+    """Volumetric discharge rate Q [m^3/s]: imposed (rate), or Beverloo's law (beverloo; and for a free
+    orifice, whose rate the flow sets, Beverloo's estimate: the scale of its stall and stagnation criteria)."""
     op, g = case.operation, case.physics.gravity
     if op.outlet_mode == "rate":
         return op.outlet_rate
     b = case.scene.geometry.outlet_width - op.beverloo_k * case.material.diameter
     if b <= 0:
         raise ValueError("Beverloo: outlet narrower than k d; impose operation.outlet_rate instead")
+    return beverloo_rate(op.beverloo_C, g, b, axisymmetric, planar_depth(case) if not axisymmetric else None)
+
+
+def beverloo_rate(C: float, g: float, b: float, axisymmetric: bool, depth=None) -> float:
+    """Beverloo's Q for the effective width b = D_o - k d: C sqrt(g) b^(5/2) (circular), C sqrt(g) L b^(3/2)
+    (slot of depth L)."""
     if axisymmetric:
-        return op.beverloo_C * math.sqrt(g) * b ** 2.5
-    return op.beverloo_C * math.sqrt(g) * planar_depth(case) * b ** 1.5
+        return C * math.sqrt(g) * b ** 2.5
+    return C * math.sqrt(g) * depth * b ** 1.5
+
+
+def outflow_velocity(ctx):
+    """u.n on the outlet as the transport sees it: a free orifice (outlet_mode free) may draw air in, and
+    what enters carries no grains (phi = c = 0), so the outflow is max(u.n, 0); an imposed outlet only
+    discharges, u.n >= 0."""
+    un = ufl.dot(ctx.now["u"], ufl.FacetNormal(ctx.mesh))
+    return ufl.max_value(un, 0.0) if ctx.case.operation.outlet_mode == "free" else un
 
 
 def outlet_area(case, axisymmetric: bool) -> float:

@@ -17,6 +17,7 @@ import ufl
 from ..closures import rheology
 from ..closures.percolation import percolation_velocity
 from . import interface
+from .outlet import outflow_velocity
 from .operators import crosswind_diffusion, streamline_diffusion
 
 
@@ -64,5 +65,5 @@ def residual(ctx, mix):
          - ufl.dot(flux, ufl.grad(s))
          + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)
     if ctx.has_boundary("outlet"):
-        F += c * ufl.dot(u, ufl.FacetNormal(ctx.mesh)) * s * w * ctx.ds("outlet")
+        F += c * outflow_velocity(ctx) * s * w * ctx.ds("outlet")
     return (ctx.scales.length / ctx.scales.velocity) * F

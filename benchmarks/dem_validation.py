@@ -1,0 +1,181 @@
+"""granflow against the LIGGGHTS simulations of shared/reference/dem (issue 13's validation; not a test).
+
+Runs (or, with --collect, reads) cases/dem_drum.yaml and cases/dem_silo_flat.yaml for each rheology law
+asked for, and compares with the DEM's own measures:
+- drum: dynamic angle, flowing-layer depth delta, surface speed and passive departure, averaged over the
+  DEM's window (t >= 4.4 s: 0.4 s settling + 4 s transient), and the velocity profile along the line
+  through the axis normal to the surface over the DEM's profile.csv (plot);
+- silo (free orifice): discharge rate (linear fit 20-80 % of the discharged mass) and Beverloo C (2D form,
+  k = 1.5, d = 2 mm as the DEM states it), fraction discharged, the speed of the corners (|x| > 30 mm,
+  z = 10-30 mm) at 30 % discharged and the regime it implies (funnel if < 1 mm/s), and, with segregation,
+  the normalised fines in 18 equal-mass samples of all that was discharged against the DEM's (NRMSE).
+Wall time beside LIGGGHTS's (919 s drum, 1611 s silo). Writes results/dem_validation.{csv,json,png}.
+
+    .venv/bin/python benchmarks/dem_validation.py [--laws mu_I artoni_theta] [--scenes drum silo]
+        [--set KEY=VALUE ...] [--collect]
+"""
+import argparse
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from _results import OUT, write_table
+
+ROOT = Path(__file__).resolve().parents[1]
+DEM = ROOT.parent / "shared" / "reference" / "dem"
+CASES = {"drum": ROOT / "cases" / "dem_drum.yaml", "silo": ROOT / "cases" / "dem_silo_flat.yaml"}
+LIGGGHTS_WALL = {"drum": 919.0, "silo": 1611.0}
+DRUM_WINDOW = 4.4          # s: the DEM averages after 0.4 s settling and a 4 s transient
+CORNER = {"x": 0.03, "z": (0.01, 0.03), "speed": 1e-3, "at": 0.30}
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    return [{k: float(v) if v not in ("", None) else math.nan for k, v in r.items()} for r in rows]
+
+
+def run(scene, law, extra, collect):
+    folder = OUT / "dem" / f"{scene}_{law}"
+    if not collect:
+        cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES[scene]), "--out", str(folder),
+               "--set", f"physics.rheology.law={law}"] + [a for s in extra for a in ("--set", s)]
+        subprocess.run(cmd, check=False, cwd=ROOT)
+    return folder
+
+
+def drum_row(folder):
+    summary = json.loads((folder / "summary.json").read_text())
+    dem = json.loads((DEM / "drum_w0.5" / "summary.json").read_text())
+    rows = [r for r in read_csv(folder / "tumbler.csv") if r["t"] >= DRUM_WINDOW]
+    mean = {k: float(np.nanmean([r[k] for r in rows])) if rows else math.nan
+            for k in ("dynamic_angle", "flowing_layer_depth", "surface_speed", "passive_departure")}
+    out = {"dynamic_angle_deg": mean["dynamic_angle"], "dem_dynamic_angle_deg": dem["angle_deg_from_com"],
+           "delta_mm": 1e3 * mean["flowing_layer_depth"], "dem_delta_mm": dem["flowing_layer_depth_mm"],
+           "surface_speed": mean["surface_speed"], "dem_surface_speed": dem["u_parallel_at_surface_m_s"],
+           "passive_departure": mean["passive_departure"], "averaged_outputs": len(rows)}
+    return out, summary
+
+
+def drum_profile(folder):
+    """The axis-line profile averaged over the window, on the DEM's depths."""
+    dem = read_csv(DEM / "drum_w0.5" / "profile.csv")
+    depths = np.array([r["depth_below_surface_mm"] for r in dem]) * 1e-3
+    prof = read_csv(folder / "axis_profiles.csv")
+    curves = []
+    for t in sorted({p["t"] for p in prof if p["t"] >= DRUM_WINDOW}):
+        sel = [p for p in prof if p["t"] == t]
+        curves.append(np.interp(depths, [p["depth"] for p in sel], [p["u_parallel"] for p in sel],
+                                right=np.nan))
+    return depths, np.nanmean(curves, axis=0) if curves else depths * np.nan, dem
+
+
+def equal_mass_samples(outlet, omega0, n=18):
+    """Normalised fines (over the fill's omega0, as the DEM normalises by its fill's 0.20003) in n equal-mass
+    samples of everything discharged, from outlet.csv."""
+    dt = np.array([r["dt"] for r in outlet])
+    m = np.array([r["granular_mass_rate"] for r in outlet]) * dt
+    f = np.array([r["fines_mass_rate"] for r in outlet]) * dt
+    cm, cf = np.concatenate([[0], np.cumsum(m)]), np.concatenate([[0], np.cumsum(f)])
+    edges = np.linspace(0, cm[-1], n + 1)
+    fines = np.diff(np.interp(edges, cm, cf))
+    return (edges[:-1] + edges[1:]) / 2 / cm[-1], fines / np.diff(edges) / omega0
+
+
+def silo_row(folder, case):
+    from granflow.case import load_case
+    from granflow.postprocess.fields import FieldSeries
+
+    summary = json.loads((folder / "summary.json").read_text())
+    dem = json.loads((DEM / "silo_flat_bottom" / "summary.json").read_text())
+    outlet = read_csv(folder / "outlet.csv")
+    mass = np.array([r["cumulative_mass"] for r in outlet])
+    t = np.array([r["t"] for r in outlet])
+    total = mass[-1]
+    sel = (mass >= 0.2 * total) & (mass <= 0.8 * total)
+    rate = float(np.polyfit(t[sel], mass[sel], 1)[0]) if sel.sum() > 2 else math.nan
+    c = load_case(folder / "case.yaml")
+    depth, D = c.operation.planar_depth, c.scene.geometry.outlet_width
+    beverloo = rate / (dem["bulk_density"] * math.sqrt(9.81) * depth * (D - 1.5 * 2e-3) ** 1.5)
+    fill = outlet[0]["granular_mass_inside"] + outlet[0]["cumulative_mass"]
+    out = {"rate_g_s": 1e3 * rate, "dem_rate_g_s": 1e3 * dem["Q_kg_s_20_80pct"], "beverloo_C": beverloo,
+           "dem_beverloo_C": dem["Beverloo_C_k1p5"]["d_coarse_2mm"],
+           "fraction_discharged": float(total / fill), "dem_fraction_discharged": dem["discharged_fraction_of_fill"]}
+    # corner speed at 30 % discharged: the output nearest that fraction
+    series = FieldSeries(folder)
+    frac = np.array([r["fraction_discharged"] for r in outlet])
+    t30 = float(np.interp(CORNER["at"], frac, t)) if frac[-1] >= CORNER["at"] else math.nan
+    out["corner_speed_mm_s"] = math.nan
+    if math.isfinite(t30):
+        i = int(np.argmin(np.abs(np.array(series.times) - t30)))
+        v = series.at(i)
+        x = series.x
+        corner = (np.abs(x[:, 0]) > CORNER["x"]) & (x[:, 1] > CORNER["z"][0]) & (x[:, 1] < CORNER["z"][1])
+        out["corner_speed_mm_s"] = 1e3 * float(np.max(np.linalg.norm(v["u"][corner], axis=1)))
+        out["corner_time"] = series.times[i]
+    out["regime"] = "funnel" if out["corner_speed_mm_s"] < 1e3 * CORNER["speed"] else "mass"
+    out["dem_regime"] = "funnel"
+    if c.physics.segregation:
+        x, norm = equal_mass_samples(outlet, c.physics.segregation_params.omega0)
+        dem_s = read_csv(DEM / "silo_flat_bottom" / "samples.csv")
+        ref = np.array([r["normalized_fines"] for r in dem_s])
+        out["samples_nrmse"] = float(np.sqrt(np.mean((norm - ref) ** 2)) / np.mean(ref))
+        out["samples"] = norm.tolist()
+    return out, summary
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--laws", nargs="+", default=["mu_I"])
+    ap.add_argument("--scenes", nargs="+", default=["drum", "silo"])
+    ap.add_argument("--set", action="append", default=[], dest="extra")
+    ap.add_argument("--collect", action="store_true")
+    a = ap.parse_args()
+    rows, plots = [], []
+    for scene in a.scenes:
+        for law in a.laws:
+            folder = run(scene, law, a.extra, a.collect)
+            if not (folder / "summary.json").is_file():
+                print(f"{folder}: no summary.json, skipped")
+                continue
+            measures, summary = drum_row(folder) if scene == "drum" else silo_row(folder, scene)
+            row = {"scene": scene, "law": law, "status": summary["status"], "time": summary["time"],
+                   "cells": summary["cells"], "steps": summary["steps"], "rejected_steps": summary["rejected_steps"],
+                   "newton_mean": summary["newton_iterations_per_step"]["mean"], "wall_time": summary["wall_time"],
+                   "liggghts_wall_time": LIGGGHTS_WALL[scene],
+                   "speed_up": LIGGGHTS_WALL[scene] / summary["wall_time"]}
+            row.update({k: v for k, v in measures.items() if k != "samples"})
+            rows.append(row)
+            if scene == "drum":
+                plots.append((law, *drum_profile(folder)))
+            print(json.dumps(row, indent=1))
+    if not rows:
+        return
+    keys = sorted({k for r in rows for k in r}, key=lambda k: [list(r) for r in rows][0].index(k)
+                  if k in rows[0] else 999)
+    write_table("dem_validation", [{k: r.get(k) for k in keys} for r in rows])
+    if plots:
+        from granflow.postprocess.plots import pyplot
+        plt = pyplot()
+        fig, ax = plt.subplots(figsize=(5, 5))
+        _, depths, _, dem = plots[0]
+        ax.plot([r["u_parallel_downslope_m_s"] for r in dem], -depths * 1e3, "ks", ms=3, label="LIGGGHTS")
+        for law, depths, u, _ in plots:
+            ax.plot(u, -depths * 1e3, "-", label=f"granflow {law}")
+        ax.axvline(0, color="k", lw=0.5)
+        ax.set_xlabel("surface-parallel velocity [m/s] (down-slope > 0)")
+        ax.set_ylabel("-depth below the free surface [mm]")
+        ax.set_title("drum 0.5 rad/s: line through the axis normal to the surface", fontsize=8)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(OUT / "dem_validation.png", dpi=100)
+        plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
