@@ -72,7 +72,7 @@ def test_flat_bottom_is_hopper_angle_90():
         shape = scene_outline(case)
         g = case.scene.geometry
         assert hopper_height(g) == 0.0
-        assert math.isclose(shape.fill_volume(), g.diameter * g.fill_level, rel_tol=1e-12)   # per unit depth
+        assert math.isclose(shape.fill_area(), g.diameter * g.fill_level, rel_tol=1e-12)
         assert min(y for _, y in shape.vertices) == 0.0 and shape.edge_names[0] == "outlet"
 
 
