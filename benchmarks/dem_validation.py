@@ -71,7 +71,7 @@ def drum_profile(folder):
     for t in sorted({p["t"] for p in prof if p["t"] >= DRUM_WINDOW}):
         sel = [p for p in prof if p["t"] == t]
         curves.append(np.interp(depths, [p["depth"] for p in sel], [p["u_parallel"] for p in sel],
-                                right=np.nan))
+                                left=np.nan, right=np.nan))      # the DEM's points above the surface: none here
     return depths, np.nanmean(curves, axis=0) if curves else depths * np.nan, dem
 
 
@@ -149,6 +149,10 @@ def main():
                    "newton_mean": summary["newton_iterations_per_step"]["mean"], "wall_time": summary["wall_time"],
                    "liggghts_wall_time": LIGGGHTS_WALL[scene],
                    "speed_up": LIGGGHTS_WALL[scene] / summary["wall_time"]}
+            case = json.loads(json.dumps(__import__("yaml").safe_load((folder / "case.yaml").read_text())))
+            row["mesh_size"] = case["scene"]["mesh"]["size"]
+            row["segregation"] = case["physics"]["segregation"]
+            row["end_time"] = case["time"]["end_time"]
             row.update({k: v for k, v in measures.items() if k != "samples"})
             rows.append(row)
             if scene == "drum":
