@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from _results import OUT, write_table
 
@@ -87,7 +88,7 @@ def equal_mass_samples(outlet, omega0, n=18):
     return (edges[:-1] + edges[1:]) / 2 / cm[-1], fines / np.diff(edges) / omega0
 
 
-def silo_row(folder, case):
+def silo_row(folder):
     from granflow.case import load_case
     from granflow.postprocess.fields import FieldSeries
 
@@ -143,13 +144,13 @@ def main():
             if not (folder / "summary.json").is_file():
                 print(f"{folder}: no summary.json, skipped")
                 continue
-            measures, summary = drum_row(folder) if scene == "drum" else silo_row(folder, scene)
+            measures, summary = drum_row(folder) if scene == "drum" else silo_row(folder)
             row = {"scene": scene, "law": law, "status": summary["status"], "time": summary["time"],
                    "cells": summary["cells"], "steps": summary["steps"], "rejected_steps": summary["rejected_steps"],
                    "newton_mean": summary["newton_iterations_per_step"]["mean"], "wall_time": summary["wall_time"],
                    "liggghts_wall_time": LIGGGHTS_WALL[scene],
                    "speed_up": LIGGGHTS_WALL[scene] / summary["wall_time"]}
-            case = json.loads(json.dumps(__import__("yaml").safe_load((folder / "case.yaml").read_text())))
+            case = yaml.safe_load((folder / "case.yaml").read_text())
             row["mesh_size"] = case["scene"]["mesh"]["size"]
             row["segregation"] = case["physics"]["segregation"]
             row["end_time"] = case["time"]["end_time"]

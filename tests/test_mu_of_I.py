@@ -3,9 +3,9 @@ side-wall friction of a quasi-2D channel (M2w), each against an independent exac
 import math
 
 import numpy as np
-import pytest
 import ufl
 from dolfinx import fem
+from mpi4py import MPI
 
 from granflow.closures import mu_of_I
 from granflow.physics.model import Model
@@ -38,7 +38,7 @@ def steady_solve(model, case):
 
 def l2(mesh, e):
     form = fem.form(ufl.inner(e, e) * ufl.dx(domain=mesh, metadata={"quadrature_degree": 8}))
-    return math.sqrt(mesh.comm.allreduce(fem.assemble_scalar(form), op=__import__("mpi4py").MPI.SUM))
+    return math.sqrt(mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM))
 
 
 def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation="barker_gray"):
