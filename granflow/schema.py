@@ -23,7 +23,7 @@ MU_I_REGULARISATIONS = ("barker_gray", "none")
 # What each rheology law needs of the other blocks and which defaults it changes (applied in case.resolve):
 # artoni_theta's viscosity is a function of theta (T1); mu_I's of p and |gamma_dot| only.
 LAW_NEEDS_TEMPERATURE = {"artoni_theta": True, "mu_I": False}
-LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0, "eta_max": 1.0e5}, "mu_I": {"eta_min": 0.0, "eta_max": 1.0e4}}
+LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0, "eta_max": 1.0e5}, "mu_I": {"eta_min": 0.03, "eta_max": 1.0e4}}
 FIELD_NAMES = ("u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number", "omega",
                "fines", "mean_diameter")
 
@@ -246,9 +246,11 @@ RHEOLOGY: Dict[str, Param] = {
                  source="assumption (model.md): measure its effect; mu_I at 1e5 (3 mm DEM drum): Newton stalled "
                         "at its round-off floor and dt fell to 5e-5 s by t = 0.06 s; at 1e4 dt_max, 1 iteration"),
     "eta_min": F(None, "Pa s", "smooth lower bound of eta_g: unconfined granular films at walls cannot turn "
-                 "water-like and run away; null = the law's default (artoni_theta 1, mu_I 0: its flowing layers "
-                 "are at ~1 Pa s)", ge=0, optional=True,
-                 source="assumption: an order below the flowing zones' 10-100 Pa s of artoni_theta (model.md)"),
+                 "water-like and run away; null = the law's default (artoni_theta 1; mu_I 0.03, its flowing layers "
+                 "are at 0.2-2 Pa s)", ge=0, optional=True,
+                 source="assumption: an order below the flowing zones' viscosity; mu_I, 4 mm DEM drum to 3 s: with 0 "
+                        "and 0.01 a film at the upper contact line ran away (14 m/s) at 2.28 / 2.57 s, with 0.03 it "
+                        "completed (611 steps, 25 rejected)"),
     "shear_rate_floor": F(1.0e-3, "1/s", "gamma_dot_0 in |gamma_dot| = sqrt(2D:D + gamma_dot_0^2)", gt=0,
                           source="model.md default"),
     "theta_min": F(0.05, "m^2/s^2", "lower bound kept on theta", gt=0,

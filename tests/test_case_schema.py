@@ -42,7 +42,7 @@ def test_law_defaults():
     assert thesis.physics.rheology.eta_min == 1.0
     mu_I = load_case(CASES / "drum.yaml", ["physics.rheology.law=mu_I"])
     assert not mu_I.physics.temperature and "theta" not in mu_I.output.fields
-    assert mu_I.physics.rheology.eta_max == 1e4 and mu_I.physics.rheology.eta_min == 0.0
+    assert mu_I.physics.rheology.eta_max == 1e4 and mu_I.physics.rheology.eta_min == 0.03
     given = load_case(CASES / "drum.yaml", ["physics.rheology.law=mu_I", "physics.rheology.eta_max=3e4"])
     assert given.physics.rheology.eta_max == 3e4
 

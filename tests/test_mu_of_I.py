@@ -53,7 +53,7 @@ def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation
         material["side_wall_friction"] = side_wall
         operation["planar_depth"] = depth
     case = tumbler_case(
-        physics={"interface": False, "rheology": dict(law="mu_I", regularisation=regularisation,
+        physics={"interface": False, "rheology": dict(law="mu_I", regularisation=regularisation, eta_min=0.0,
                                                       pressure_floor=1e-4, shear_rate_floor=1e-4, **JOP)},
         operation=operation, material=material, solver={"quadrature_degree": 6, "atol": 1e-12, "rtol": 1e-12})
     length = h
