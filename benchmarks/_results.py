@@ -1,6 +1,6 @@
 """Shared by the benchmarks: where results go and how a table is written (CSV + JSON)."""
 import csv
-import json
+from granflow.output import json_text
 from pathlib import Path
 
 OUT = Path(__file__).resolve().parent / "results"
@@ -14,7 +14,7 @@ def write_table(name: str, rows, extra=None) -> None:
         w.writeheader()
         w.writerows(rows)
     payload = rows if extra is None else dict(extra, rows=rows)
-    (OUT / f"{name}.json").write_text(json.dumps(payload, indent=2))
+    (OUT / f"{name}.json").write_text(json_text.dumps(payload))
 
 
 def plot_series(name: str, series, xlabel: str, ylabel: str) -> None:

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from .case import CaseError, load_case
+from .output import json_text
 
 
 @dataclass
@@ -142,7 +143,7 @@ def write_results(members: List[Member], out: Path) -> Dict[str, object]:
         result["active_depth_scaling"] = active_depth_scaling(depth, speed_key, out)
     if any((m.folder / "samples.csv").is_file() for m in members):
         _plot_outlet(members, out)
-    (out / "sweep.json").write_text(json.dumps(result, indent=2))
+    (out / "sweep.json").write_text(json_text.dumps(result))
     return result
 
 

@@ -141,3 +141,16 @@ def test_dem_measures_along_the_line_through_the_axis(drum_mesh):
     assert m["surface_distance"] == pytest.approx(abs(LEVEL) * math.cos(BETA), rel=0.02)
     assert m["flowing_layer_depth"] == pytest.approx(H0, rel=0.03)
     assert m["surface_speed"] == pytest.approx(U, rel=0.03)
+
+
+def test_results_json_has_no_bare_nan():
+    """A measure that does not exist is null in the results files, not a bare NaN (not JSON)."""
+    import json
+
+    import numpy as np
+
+    from granflow.output.json_text import dumps
+
+    text = dumps({"h": float("nan"), "rows": [1.0, np.float64("inf"), {"x": np.float32(2.5)}], "s": "nan"})
+    assert json.loads(text) == {"h": None, "rows": [1.0, None, {"x": 2.5}], "s": "nan"}
+    assert "NaN" not in text and "Infinity" not in text

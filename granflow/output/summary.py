@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 from typing import Dict, List
+
+from .json_text import dumps
 
 
 class StepLog:
@@ -37,5 +38,5 @@ class StepLog:
 def write_summary(path: Path, rank: int, summary: Dict[str, object]) -> None:
     if rank == 0:
         tmp = Path(path).with_suffix(".tmp")
-        tmp.write_text(json.dumps(summary, indent=2, default=float))
+        tmp.write_text(dumps(summary))
         tmp.replace(path)

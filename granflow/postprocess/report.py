@@ -11,6 +11,7 @@ from typing import Dict, List
 import numpy as np
 
 from ..case import load_case
+from ..output import json_text
 from ..physics.interface import thickness
 from .fields import FieldSeries
 from .measured import read_columns
@@ -86,7 +87,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     _plots(run_dir, rows, profiles, series, omega, fractions)
     if measured is not None:
         summary["data_comparison"] = _compare_profiles(run_dir, profiles, measured, source)
-    (run_dir / "report.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / "report.json").write_text(json_text.dumps(summary))
     return summary
 
 
