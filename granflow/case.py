@@ -278,12 +278,15 @@ def _cross_checks(case: Case, source: str) -> None:
     elif mat.mixture_diameter:
         fail("material.mixture_diameter", "needs physics.segregation: true (no omega field otherwise)")
     rh = ph.rheology
-    needs_theta = schema.LAW_NEEDS_TEMPERATURE[rh.law]
-    if ph.temperature is None:
-        ph["temperature"] = needs_theta and ph.flow
-    elif ph.temperature and not needs_theta:
-        fail("physics.temperature", f"the rheology law {rh.law!r} has no granular temperature: set it false "
-             "or leave it out")
+    for block, what in (("temperature", "granular temperature"), ("fluidity", "granular fluidity")):
+        needed = schema.LAW_BLOCK[rh.law] == block
+        if ph[block] is None:
+            ph[block] = needed and ph.flow
+        elif ph[block] and not needed:
+            fail(f"physics.{block}", f"the rheology law {rh.law!r} has no {what}: set it false or leave it out")
+        elif block == "fluidity" and needed and ph.flow and not ph[block]:
+            # (artoni_theta without T1 runs at a constant theta_initial; the fluidity law has no such state)
+            fail(f"physics.{block}", f"the rheology law {rh.law!r} needs the {what}: set it true or leave it out")
     for key, value in schema.LAW_DEFAULTS[rh.law].items():
         if rh[key] is None:
             rh[key] = value
@@ -336,6 +339,7 @@ def available_fields(case: Case) -> List[str]:
     ph = case.physics
     fields = ["u"] + (["u_lab"] if case.is_tumbler else []) + ["p"]
     fields += ["theta"] if ph.temperature else []
+    fields += ["fluidity"] if ph.fluidity else []
     fields += ["phi"] if ph.interface else []
     fields += ["eta", "shear_rate", "inertial_number"]
     fields += ["omega", "fines", "mean_diameter"] if ph.segregation else []

@@ -18,13 +18,15 @@ REGIMES = ("funnel", "mass")
 PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_theory", "bridgwater")
 CONCENTRATION_FACTORS = ("one_minus_omega", "critical_fraction")
 OUTLET_MODES = ("rate", "beverloo", "free")
-RHEOLOGY_LAWS = ("artoni_theta", "mu_I")
+RHEOLOGY_LAWS = ("artoni_theta", "mu_I", "nonlocal_fluidity")
 MU_I_REGULARISATIONS = ("barker_gray", "none")
 # What each rheology law needs of the other blocks and which defaults it changes (applied in case.resolve):
 # artoni_theta's viscosity is a function of theta (T1); mu_I's of p and |gamma_dot| only.
-LAW_NEEDS_TEMPERATURE = {"artoni_theta": True, "mu_I": False}
-LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0, "eta_max": 1.0e5}, "mu_I": {"eta_min": 0.03, "eta_max": 1.0e4}}
-FIELD_NAMES = ("u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number", "omega",
+# nonlocal_fluidity's viscosity is p/g with the granular fluidity g of its own PDE (F1).
+LAW_BLOCK = {"artoni_theta": "temperature", "mu_I": None, "nonlocal_fluidity": "fluidity"}
+LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0, "eta_max": 1.0e5}, "mu_I": {"eta_min": 0.03, "eta_max": 1.0e4},
+                "nonlocal_fluidity": {"eta_min": 0.03, "eta_max": 1.0e4}}
+FIELD_NAMES = ("u", "u_lab", "p", "theta", "fluidity", "phi", "eta", "shear_rate", "inertial_number", "omega",
                "fines", "mean_diameter")
 
 
@@ -224,8 +226,10 @@ MATERIAL: Dict[str, Param] = {
 
 RHEOLOGY: Dict[str, Param] = {
     "law": S("artoni_theta", "granular rheology: artoni_theta, eta_g(theta) with the granular temperature T1 "
-             "(the thesis's model, R1); mu_I, the local mu(I) law (R2) with no temperature field",
-             choices=RHEOLOGY_LAWS, source="thesis ch. 2 (artoni_theta); Jop, Forterre & Pouliquen 2006 (mu_I)"),
+             "(the thesis's model, R1); mu_I, the local mu(I) law (R2) with no temperature field; "
+             "nonlocal_fluidity, eta_g = p/g with the granular fluidity g of a nonlocal PDE (F1)",
+             choices=RHEOLOGY_LAWS, source="thesis ch. 2 (artoni_theta); Jop, Forterre & Pouliquen 2006 (mu_I); "
+                                           "Kamrin & Koval 2012, Henann & Kamrin 2013 (nonlocal_fluidity)"),
     "mu_s": F(0.38, "-", "mu_I: static friction coefficient mu_s = tan(20.9 deg)", gt=0,
               source="Jop, Forterre & Pouliquen (2006), glass beads d = 0.5 mm"),
     "mu_2": F(0.64, "-", "mu_I: limiting friction coefficient mu_2 = tan(32.76 deg) at large I", gt=0,
@@ -239,6 +243,8 @@ RHEOLOGY: Dict[str, Param] = {
                         "(barker_gray: no yield, exponentially slow creep below mu_s) or the unregularised law "
                         "(none: a yield stress held by the eta_max cap)", choices=MU_I_REGULARISATIONS,
                         source="Barker & Gray (2017), eqs 6.3-6.4"),
+    "nonlocal_amplitude": F(0.48, "-", "nonlocal_fluidity: A of the cooperativity length xi = A d/sqrt(|mu - mu_s|)",
+                            gt=0, source="Henann & Kamrin (2013), glass beads"),
     "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
                               source="Barker & Gray (2017)"),
     "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "
@@ -319,7 +325,9 @@ INTERFACE: Dict[str, Param] = {
 PHYSICS: Dict[str, Any] = {
     "flow": B(True, "mass + momentum (M1, M2)"),
     "temperature": Param("bool", None, "-", "granular temperature (T1); null = as the rheology law needs "
-                         "(artoni_theta yes, mu_I no)", optional=True),
+                         "(artoni_theta yes, others no)", optional=True),
+    "fluidity": Param("bool", None, "-", "granular fluidity g (F1); null = as the rheology law needs "
+                      "(nonlocal_fluidity yes, others no)", optional=True),
     "interface": B(True, "level set phi (L1); off means the domain is all granular"),
     "segregation": B(False, "fines fraction omega (S1, S2)"),
     "gravity": F(9.81, "m/s^2", "|g|", gt=0),

@@ -38,6 +38,7 @@ def output_expressions(model, names):
     """UFL expressions of the requested output fields at the state the model holds."""
     ctx, mix, case = model.ctx, model.mixture, model.case
     make = {"u": lambda: ctx.now["u"], "p": lambda: ctx.now["p"], "theta": lambda: ctx.now["theta"],
+            "fluidity": lambda: ctx.now["fluidity"],
             "phi": lambda: ctx.now["phi"], "omega": lambda: omega_expression(ctx),
             "fines": lambda: ctx.now["fines"], "eta": lambda: mix.eta,
             "shear_rate": lambda: mix.shear, "inertial_number": mix.inertial_number,

@@ -83,7 +83,8 @@ class NonlinearSolver:
         self.update_tol = case.solver.update_tolerance
         sc = model.ctx.scales
         field_scale = {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length,
-                       "theta": case.material.theta_star, "phi": 1.0, "fines": 1.0}
+                       "theta": case.material.theta_star, "phi": 1.0, "fines": 1.0,
+                       "fluidity": sc.velocity / sc.length}
         n_owned = model.W.dofmap.index_map.size_local * model.W.dofmap.index_map_bs
         # per field: its owned dofs in the local array, and its scale (update criterion, hot spot)
         self._field_blocks = [(model.dofs(f)[model.dofs(f) < n_owned], field_scale[f]) for f in model.fields]

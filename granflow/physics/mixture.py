@@ -2,7 +2,7 @@
 granular viscosity (R1), strain rate, shear rate, positive pressure and particle diameter."""
 from __future__ import annotations
 
-from ..closures import mu_of_I, rheology
+from ..closures import fluidity, mu_of_I, rheology
 
 
 class Mixture:
@@ -41,8 +41,11 @@ class Mixture:
             self.theta = c(rh.theta_initial)
         self.p_plus = rheology.positive_part(now["p"], self.p_floor) if "p" in now else None
         self.particle_density = c(mat.density / mat.solid_fraction)
-        if rh.law == "mu_I" and self.p_plus is None:
-            self.eta_g = None          # mu(I) needs the pressure: no viscosity without the flow block
+        if rh.law in ("mu_I", "nonlocal_fluidity") and self.p_plus is None:
+            self.eta_g = None          # these laws need the pressure: no viscosity without the flow block
+        elif rh.law == "nonlocal_fluidity":
+            self.eta_g = self.eta_min + fluidity.viscosity(now["fluidity"], self.p_plus, self.shear_floor,
+                                                           self.eta_max)                            # (F1)
         elif rh.law == "mu_I":
             self.eta_g = self.eta_min + mu_of_I.viscosity(self.shear, self.p_plus, self.diameter,
                                                           self.particle_density, rh, self.eta_max)  # (R2)
@@ -58,6 +61,11 @@ class Mixture:
         if case.is_tumbler and "phi" in now:
             phi_r = c(mat.air_relief_fraction)
             self.air_relief = 1 - rheology.phase_indicator(now["phi"] / phi_r)
+
+    @property
+    def stress_ratio(self):
+        """mu = eta_g |gamma_dot| / p+: the granular shear stress over the pressure."""
+        return self.eta_g * self.shear / self.p_plus
 
     def stress(self, u, p):
         """sigma = -p I + 2 eta D(u) (tension positive)."""

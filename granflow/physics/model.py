@@ -1,6 +1,7 @@
 """Join the active physics blocks into one mixed space, one residual, one Jacobian.
 
-Fields: u (P2 vector) and p (P1) for `flow`, theta (P1) for `temperature`, phi (P1) for `interface`,
+Fields: u (P2 vector) and p (P1) for `flow`, theta (P1) for `temperature`, the granular fluidity g (P1,
+"fluidity") for `fluidity`, phi (P1) for `interface`,
 c = phi omega, the fines volume fraction (P1), for `segregation` (omega = c/phi is derived). A field that is not solved for is either imposed (a given UFL expression
 or Function, used by verification tests) or absent (phi = 1, theta = theta_initial)."""
 from __future__ import annotations
@@ -15,12 +16,12 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .. import frames
-from . import flow, interface, temperature
+from . import flow, fluidity, interface, temperature
 from .context import Context, Scales, TimeDerivative
 from .mixture import Mixture
 from .operators import Operators
 
-BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "interface": ["phi"],
+BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "fluidity": ["fluidity"], "interface": ["phi"],
                 "segregation": ["fines"]}
 
 
@@ -100,6 +101,8 @@ class Model:
             self.bcs += flow.dirichlet_conditions(ctx, self.W, self.index["u"])
         if "temperature" in self.blocks:
             F += temperature.residual(ctx, self.mixture)
+        if "fluidity" in self.blocks:
+            F += fluidity.residual(ctx, self.mixture)
         if "interface" in self.blocks:
             F += interface.residual(ctx, self.mixture)
         if "segregation" in self.blocks:
@@ -155,6 +158,7 @@ class Model:
             "u": lambda x: np.zeros((2, x.shape[1])),
             "p": lambda x: rho * g * np.maximum(level - x[1], 0.0),
             "theta": lambda x: np.full(x.shape[1], case.physics.rheology.theta_initial),
+            "fluidity": lambda x: np.zeros(x.shape[1]),                # at rest
             "phi": interface.initial_profile(level, interface.thickness(case)),
         }
         omega0 = case.physics.segregation_params.omega0

@@ -1,0 +1,41 @@
+"""Closures of the nonlocal fluidity law (Kamrin & Koval 2012; Henann & Kamrin 2013): the viscosity p/g,
+the local fluidity g_loc and the smoothed |mu - mu_s|. Pure functions of UFL expressions and case values."""
+from __future__ import annotations
+
+import ufl
+
+from .rheology import positive_part
+
+# |mu - mu_s| and (mu - mu_s)+ are smoothed over this width of the stress ratio (their kinks at yield
+# would stall Newton; 1e-3 is far below the ratios that matter, 0.01-0.3 above or below mu_s).
+DELTA_MU = 1e-3
+
+
+def smooth_abs(x):
+    return ufl.sqrt(x * x + DELTA_MU ** 2)
+
+
+def excess_friction(mu, mu_s):
+    """mu - mu_s: > 0 above yield."""
+    return mu - mu_s
+
+
+def slope(rh) -> float:
+    """b = (mu_2 - mu_s)/I_0, the slope of Jop et al.'s mu(I) at I = 0 (Henann & Kamrin 2013: b = 0.9377 for
+    glass beads, the same constants)."""
+    return (rh.mu_2 - rh.mu_s) / rh.I_0
+
+
+def local_fluidity(mu, p_plus, diameter, particle_density, rh, const):
+    """g_loc = sqrt(p+/(rho_p d^2)) (mu - mu_s)+ / (b mu): the fluidity of steady homogeneous flow, so that
+    gamma_dot = mu g_loc gives I = (mu - mu_s)/b, the linearised mu(I). mu in the denominator is bounded
+    below by mu_s (g_loc vanishes below yield anyway)."""
+    mu_s = const(rh.mu_s)
+    over = positive_part(excess_friction(mu, mu_s), DELTA_MU)
+    return ufl.sqrt(p_plus / particle_density) / diameter * over / (const(slope(rh)) * ufl.max_value(mu, mu_s))
+
+
+def viscosity(g, p_plus, fluidity_floor, eta_max):
+    """eta_g = 1/(1/eta_max + g+/p+): p/g where the material flows (gamma_dot = mu g), eta_max where g -> 0.
+    g+ is the smooth positive part of g over `fluidity_floor` (g >= 0 in the exact problem)."""
+    return 1.0 / (1.0 / eta_max + positive_part(g, fluidity_floor) / p_plus)

@@ -1,0 +1,27 @@
+"""The granular fluidity g of the nonlocal fluidity law (Kamrin & Koval 2012; Henann & Kamrin 2013), F1:
+    A^2 d^2 lap g = |mu - mu_s| (g - g_loc),   g_loc = sqrt(p+/(rho_p d^2)) (mu - mu_s)+ / (b mu),
+with mu = eta_g |gamma_dot| / p+ the local stress ratio, b = (mu_2 - mu_s)/I_0 (the slope of mu(I) at
+I = 0, so the local limit g = g_loc is the linearised mu(I) law), and eta_g = p+/g (closures.fluidity). The
+cooperativity length xi = A d/sqrt(|mu - mu_s|) spreads flow into regions below yield (creep, wall-
+distance effects). Solved as a steady constraint inside each step (quasi-static g), with zero flux at
+every boundary (natural). |mu - mu_s| and (.)+ are smoothed over DELTA_MU, and in the air (where mu -> 0,
+g_loc = 0) g decays over ~ A d/sqrt(mu_s): air acts as a region below yield."""
+from __future__ import annotations
+
+import ufl
+
+from ..closures import fluidity as closure
+
+
+def residual(ctx, mix):
+    g, s = ctx.now["fluidity"], ctx.tests["fluidity"]
+    rh = ctx.case.physics.rheology
+    A = ctx.const(rh.nonlocal_amplitude)
+    mu = mix.stress_ratio
+    excess = closure.excess_friction(mu, ctx.const(rh.mu_s))
+    g_loc = closure.local_fluidity(mu, mix.p_plus, mix.diameter, mix.particle_density, rh, ctx.const)
+    w = ctx.ops.weight
+    F = ((A * mix.diameter) ** 2 * ufl.dot(ufl.grad(g), ufl.grad(s))
+         + closure.smooth_abs(excess) * (g - g_loc) * s) * w * ctx.dx                      # (F1)
+    sc = ctx.scales
+    return (1.0 / (ctx.case.physics.rheology.mu_s * sc.velocity / sc.length)) * F

@@ -1,0 +1,57 @@
+"""The nonlocal fluidity law (F1) in steady chute flow, against an independent finite-difference solution of
+its one-dimensional problem: on a plane at zeta the stress ratio is tan(zeta) at every depth (statics), so
+    xi^2 g'' = g - g_loc(y),  xi = A d/sqrt(|tan zeta - mu_s|),  g_loc = sqrt(p/(rho_p d^2)) (tan zeta - mu_s)/(b tan zeta),
+g' = 0 at the bed and the surface (zero flux), p = rho g cos(zeta) (h - y), and u' = gamma_dot = tan(zeta) g;
+|.| and (.)+ smoothed over DELTA_MU as the law smooths them (the same problem, not an approximation of it)."""
+import math
+
+import numpy as np
+
+from granflow.closures import fluidity as closure
+
+from chute import D, JOP, NU, RHO, chute_weight, relative_error, solve_chute
+
+A = 0.48
+
+
+def reference(zeta, h, slip_ratio, nodes=4001):
+    """(ys, u, g) of the 1D problem by second-order finite differences (ghost-node Neumann ends)."""
+    mu = math.tan(zeta)
+    excess = mu - JOP["mu_s"]
+    b = (JOP["mu_2"] - JOP["mu_s"]) / JOP["I_0"]
+    xi2 = (A * D) ** 2 / math.sqrt(excess ** 2 + closure.DELTA_MU ** 2)
+    ys = np.linspace(0.0, h, nodes)
+    dy = ys[1] - ys[0]
+    over = 0.5 * (excess + math.sqrt(excess ** 2 + closure.DELTA_MU ** 2))     # the law's smooth (.)+
+    g_loc = np.sqrt(chute_weight(zeta) * (h - ys) / (RHO / NU)) / D * over / (b * mu)
+    main = np.full(nodes, 1 + 2 * xi2 / dy ** 2)
+    off = np.full(nodes - 1, -xi2 / dy ** 2)
+    M = np.diag(main) + np.diag(off, 1) + np.diag(off, -1)
+    M[0, 1] *= 2                        # g'(0) = 0: ghost g_{-1} = g_1
+    M[-1, -2] *= 2                      # g'(h) = 0
+    g = np.linalg.solve(M, g_loc)
+    shear = mu * g
+    u = slip_ratio * D * shear[0] + np.concatenate([[0.0], np.cumsum(0.5 * (shear[1:] + shear[:-1]) * dy)])
+    return ys, u, g, g_loc
+
+
+def test_nonlocal_chute_converges_to_the_1d_solution():
+    """Order 2 in L2 expected (set before measuring: g is P1 and the strain rate is mu g), and the nonlocal
+    profile differs from the local law's (g = g_loc) by more than ten times the finest error: the
+    cooperativity length xi = 3.1 mm against h = 10 mm is what is tested."""
+    zeta, h, slip = math.radians(22.0), 0.01, 2.0
+    ys, u, g, g_loc = reference(zeta, h, slip)
+    rheology = dict(law="nonlocal_fluidity", eta_min=0.0, eta_max=1e8, nonlocal_amplitude=A, **JOP)
+    errors = []
+    for n in (8, 16, 32):
+        model = solve_chute(n, zeta, h, slip, rheology, ys, u, fluidity=(ys, g))
+        errors.append(relative_error(model, ys, u))
+    orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(2)]
+    shear_local = math.tan(zeta) * g_loc
+    u_local = slip * D * shear_local[0] + np.concatenate(
+        [[0.0], np.cumsum(0.5 * (shear_local[1:] + shear_local[:-1]) * np.diff(ys))])
+    departure = float(np.sqrt(np.mean((u - u_local) ** 2) / np.mean(u ** 2)))
+    print(f"nonlocal chute: L2 errors {['%.2e' % e for e in errors]}, orders {['%.2f' % o for o in orders]}, "
+          f"nonlocal vs local profile {departure:.3f}, g(h)/g(0) {g[-1] / g[0]:.3f}")
+    assert orders[-1] > 1.7, orders
+    assert departure > 10 * errors[-1]
