@@ -47,7 +47,7 @@ physics:
     regularisation: barker_gray
     regularisation_alpha: 1.9
     eta_max: 10000.0
-    eta_min: 0.0
+    eta_min: 0.03
     shear_rate_floor: 0.001
     theta_min: 0.05
     pressure_floor: null
