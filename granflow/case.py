@@ -290,6 +290,14 @@ def _cross_checks(case: Case, source: str) -> None:
     for key, value in schema.LAW_DEFAULTS[rh.law].items():
         if rh[key] is None:
             rh[key] = value
+    if rh.law != "artoni_theta" and not rh.mu_s < rh.mu_2:
+        fail("physics.rheology.mu_2", f"must exceed physics.rheology.mu_s ({rh.mu_s:g}): mu(I) rises from mu_s to mu_2")
+    if rh.law == "mu_I" and rh.regularisation == "barker_gray":
+        from .closures.mu_of_I import regularisation_constants   # pure arithmetic, no UFL evaluated
+        try:
+            regularisation_constants(rh.mu_s, rh.mu_2, rh.I_0, rh.mu_infinity, rh.regularisation_alpha)
+        except ValueError as exc:
+            fail("physics.rheology.regularisation", f"{exc}; use regularisation: none")
     if ph.temperature and not ph.flow:
         fail("physics.temperature", "needs physics.flow: true")
     if mat.side_wall_friction is not None:

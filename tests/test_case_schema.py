@@ -88,6 +88,8 @@ MALFORMED = [
     ("temperature_with_mu_I", DRUM + "physics: {temperature: true, rheology: {law: mu_I}}\n", [],
      "physics.temperature", "no granular temperature"),
     ("unknown_law", DRUM + "physics: {rheology: {law: bingham}}\n", [], "physics.rheology.law", "mu_I"),
+    ("mu_2_below_mu_s", DRUM + "physics: {rheology: {law: mu_I, mu_s: 0.6, mu_2: 0.4}}\n", [],
+     "physics.rheology.mu_2", "must exceed"),
     ("end_time_zero", DRUM + "time: {end_time: 0}\n", [], "time.end_time", "> 0"),
     ("unknown_closure", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, coarse_diameter: 0.002}\n"
      "physics: {segregation: true, segregation_params: {percolation: {law: hajra}}}\n", [],
