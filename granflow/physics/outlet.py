@@ -25,15 +25,9 @@ def discharge_rate(case, axisymmetric: bool) -> float:
     b = case.scene.geometry.outlet_width - op.beverloo_k * case.material.diameter
     if b <= 0:
         raise ValueError("Beverloo: outlet narrower than k d; impose operation.outlet_rate instead")
-    return beverloo_rate(op.beverloo_C, g, b, axisymmetric, planar_depth(case) if not axisymmetric else None)
-
-
-def beverloo_rate(C: float, g: float, b: float, axisymmetric: bool, depth=None) -> float:
-    """Beverloo's Q for the effective width b = D_o - k d: C sqrt(g) b^(5/2) (circular), C sqrt(g) L b^(3/2)
-    (slot of depth L)."""
     if axisymmetric:
-        return C * math.sqrt(g) * b ** 2.5
-    return C * math.sqrt(g) * depth * b ** 1.5
+        return op.beverloo_C * math.sqrt(g) * b ** 2.5
+    return op.beverloo_C * math.sqrt(g) * planar_depth(case) * b ** 1.5
 
 
 def outflow_velocity(ctx):
