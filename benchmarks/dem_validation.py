@@ -126,7 +126,7 @@ def silo_row(folder):
         dem_s = read_csv(DEM / "silo_flat_bottom" / "samples.csv")
         ref = np.array([r["normalized_fines"] for r in dem_s])
         out["samples_nrmse"] = float(np.sqrt(np.mean((norm - ref) ** 2)) / np.mean(ref))
-        out["samples"] = norm.tolist()
+        out["samples"] = (x.tolist(), norm.tolist())
     return out, summary
 
 
@@ -137,7 +137,7 @@ def main():
     ap.add_argument("--set", action="append", default=[], dest="extra")
     ap.add_argument("--collect", action="store_true")
     a = ap.parse_args()
-    rows, plots = [], []
+    rows, plots, sample_curves = [], [], []
     for scene in a.scenes:
         for law in a.laws:
             folder = run(scene, law, a.extra, a.collect)
@@ -158,6 +158,8 @@ def main():
             rows.append(row)
             if scene == "drum":
                 plots.append((law, *drum_profile(folder)))
+            elif "samples" in measures:
+                sample_curves.append((law, *measures["samples"]))
             print(json.dumps(row, indent=1))
     if not rows:
         return
@@ -179,6 +181,23 @@ def main():
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(OUT / "dem_validation.png", dpi=100)
+        plt.close(fig)
+    if sample_curves:
+        from granflow.postprocess.plots import pyplot
+        plt = pyplot()
+        dem = read_csv(DEM / "silo_flat_bottom" / "samples.csv")
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot([r["fraction_discharged_mid"] for r in dem], [r["normalized_fines"] for r in dem], "ks-", ms=4,
+                label="LIGGGHTS (18 equal-mass samples)")
+        for law, x, norm in sample_curves:
+            ax.plot(x, norm, "o-", ms=3, label=f"granflow {law}")
+        ax.axhline(1.0, color="k", lw=0.5)
+        ax.set_xlabel("fraction of the total discharged")
+        ax.set_ylabel("normalised fines fraction")
+        ax.set_title("flat-bottomed silo, free orifice", fontsize=8)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(OUT / "dem_validation_silo.png", dpi=100)
         plt.close(fig)
 
 
