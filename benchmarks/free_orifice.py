@@ -2,9 +2,9 @@
 (cases/dem_silo_flat.yaml, no fines) discharged through three slot widths D; the rate W that emerges,
 fitted over a window after the start-up, against W = C rho_b sqrt(g) L (D - k d)^(3/2) (fit C, k, and the
 free exponent n of W ~ (D - k d)^n with the DEM's k = 1.5). Not a test: each run takes minutes.
-Writes results/free_orifice.{csv,json}.
+Writes results/free_orifice_<law>.{csv,json}.
 
-    .venv/bin/python benchmarks/free_orifice.py [--widths 0.008 0.012 0.016] [--window 0.4 0.8]
+    .venv/bin/python benchmarks/free_orifice.py [--law mu_I] [--widths 0.008 0.012 0.016] [--window 0.4 0.8]
         [--set KEY=VALUE ...] [--collect]
 """
 import argparse
@@ -42,14 +42,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--widths", nargs="+", type=float, default=[0.008, 0.012, 0.016])
     ap.add_argument("--window", nargs=2, type=float, default=[0.4, 0.8])
+    ap.add_argument("--law", default="mu_I")
     ap.add_argument("--set", action="append", default=[], dest="extra")
     ap.add_argument("--collect", action="store_true")
     a = ap.parse_args()
     rows = []
     for D in a.widths:
-        folder = OUT / "free_orifice" / f"D{1e3 * D:g}mm"
+        folder = OUT / f"free_orifice_{a.law}" / f"D{1e3 * D:g}mm"
         if not a.collect:
-            sets = BASE + [f"scene.geometry.outlet_width={D}", f"time.end_time={a.window[1]}"] + a.extra
+            sets = BASE + [f"scene.geometry.outlet_width={D}", f"time.end_time={a.window[1]}",
+                           f"physics.rheology.law={a.law}"] + a.extra
             subprocess.run([sys.executable, "-m", "granflow.cli", "run", str(CASE), "--out", str(folder)]
                            + [x for s in sets for x in ("--set", s)], check=False, cwd=ROOT)
         summary = json.loads((folder / "summary.json").read_text())
@@ -59,7 +61,7 @@ def main():
                      "rejected_steps": summary["rejected_steps"], "wall_time": summary["wall_time"],
                      "cells": summary["cells"]})
     import yaml
-    case = yaml.safe_load((OUT / "free_orifice" / f"D{1e3 * a.widths[0]:g}mm" / "case.yaml").read_text())
+    case = yaml.safe_load((OUT / f"free_orifice_{a.law}" / f"D{1e3 * a.widths[0]:g}mm" / "case.yaml").read_text())
     rho, L, d = case["material"]["density"], case["operation"]["planar_depth"], 2e-3
     D = np.array([r["outlet_width"] for r in rows])
     W = np.array([r["rate_kg_s"] for r in rows])
@@ -72,7 +74,7 @@ def main():
         r["beverloo_C_k1.5"] = r["rate_kg_s"] / (rho * math.sqrt(9.81) * L * (r["outlet_width"] - 1.5 * d) ** 1.5)
     extra = {"fit_exponent_k1.5": n, "fit_C": float(C), "fit_k": float(k), "window_s": a.window,
              "dem_C_k1.5": 0.72, "dem_rate_D12mm_kg_s": 0.01359}
-    write_table("free_orifice", rows, extra)
+    write_table(f"free_orifice_{a.law}", rows, extra)
     print(json.dumps(dict(extra, rows=rows), indent=1))
 
 
