@@ -31,6 +31,8 @@ def rate(folder: Path, window):
     t = np.array([float(r["t"]) for r in rows])
     m = np.array([float(r["cumulative_mass"]) for r in rows])
     sel = (t >= window[0]) & (t <= window[1])
+    if t[-1] < window[1] or sel.sum() < 6:
+        return math.nan, [math.nan, math.nan]       # the run did not cover the window (a failed run)
     slope = np.polyfit(t[sel], m[sel], 1)[0]
     # constancy over the window: the rates of its two halves
     mid = 0.5 * (window[0] + window[1])
@@ -63,8 +65,9 @@ def main():
     import yaml
     case = yaml.safe_load((OUT / f"free_orifice_{a.law}" / f"D{1e3 * a.widths[0]:g}mm" / "case.yaml").read_text())
     rho, L, d = case["material"]["density"], case["operation"]["planar_depth"], 2e-3
-    D = np.array([r["outlet_width"] for r in rows])
-    W = np.array([r["rate_kg_s"] for r in rows])
+    ok = [r for r in rows if math.isfinite(r["rate_kg_s"])]      # the fit uses the runs that covered the window
+    D = np.array([r["outlet_width"] for r in ok])
+    W = np.array([r["rate_kg_s"] for r in ok])
     # W^(2/3) is linear in D for Beverloo's 3/2 power: its intercept gives k d, its slope C
     slope, intercept = np.polyfit(D, W ** (2 / 3), 1)
     k = -intercept / slope / d
@@ -72,7 +75,7 @@ def main():
     n = float(np.polyfit(np.log(D - 1.5 * d), np.log(W), 1)[0])
     for r in rows:
         r["beverloo_C_k1.5"] = r["rate_kg_s"] / (rho * math.sqrt(9.81) * L * (r["outlet_width"] - 1.5 * d) ** 1.5)
-    extra = {"fit_exponent_k1.5": n, "fit_C": float(C), "fit_k": float(k), "window_s": a.window,
+    extra = {"fitted_widths": len(ok), "fit_exponent_k1.5": n, "fit_C": float(C), "fit_k": float(k), "window_s": a.window,
              "dem_C_k1.5": 0.72, "dem_rate_D12mm_kg_s": 0.01359}
     write_table(f"free_orifice_{a.law}", rows, extra)
     print(json.dumps(dict(extra, rows=rows), indent=1))
