@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from _results import OUT, write_table
+from _results import OUT, plot_series, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 DEM = ROOT.parent / "shared" / "reference" / "dem"
@@ -167,39 +167,19 @@ def main():
                   if k in rows[0] else 999)
     write_table("dem_validation", [{k: r.get(k) for k in keys} for r in rows])
     if plots:
-        from granflow.postprocess.plots import pyplot
-        plt = pyplot()
-        fig, ax = plt.subplots(figsize=(5, 5))
         _, depths, _, dem = plots[0]
-        ax.plot([r["u_parallel_downslope_m_s"] for r in dem], -depths * 1e3, "ks", ms=3, label="LIGGGHTS")
-        for law, depths, u, _ in plots:
-            ax.plot(u, -depths * 1e3, "-", label=f"granflow {law}")
-        ax.axvline(0, color="k", lw=0.5)
-        ax.set_xlabel("surface-parallel velocity [m/s] (down-slope > 0)")
-        ax.set_ylabel("-depth below the free surface [mm]")
-        ax.set_title("drum 0.5 rad/s: line through the axis normal to the surface", fontsize=8)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(OUT / "dem_validation.png", dpi=100)
-        plt.close(fig)
+        plot_series("dem_validation",
+                    [("LIGGGHTS", [r["u_parallel_downslope_m_s"] for r in dem], -depths * 1e3, "ks")]
+                    + [(f"granflow {law}", u, -d * 1e3, "-") for law, d, u, _ in plots],
+                    "surface-parallel velocity [m/s] on the axis line (down-slope > 0)",
+                    "-depth below the free surface [mm]")
     if sample_curves:
-        from granflow.postprocess.plots import pyplot
-        plt = pyplot()
         dem = read_csv(DEM / "silo_flat_bottom" / "samples.csv")
-        fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot([r["fraction_discharged_mid"] for r in dem], [r["normalized_fines"] for r in dem], "ks-", ms=4,
-                label="LIGGGHTS (18 equal-mass samples)")
-        for law, x, norm in sample_curves:
-            ax.plot(x, norm, "o-", ms=3, label=f"granflow {law}")
-        ax.axhline(1.0, color="k", lw=0.5)
-        ax.set_xlabel("fraction of the total discharged")
-        ax.set_ylabel("normalised fines fraction")
-        ax.set_title("flat-bottomed silo, free orifice", fontsize=8)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(OUT / "dem_validation_silo.png", dpi=100)
-        plt.close(fig)
-
+        plot_series("dem_validation_silo",
+                    [("LIGGGHTS (18 equal-mass samples)", [r["fraction_discharged_mid"] for r in dem],
+                      [r["normalized_fines"] for r in dem], "ks-")]
+                    + [(f"granflow {law}", x, norm, "o-") for law, x, norm in sample_curves],
+                    "fraction of the total discharged", "normalised fines fraction")
 
 if __name__ == "__main__":
     main()
