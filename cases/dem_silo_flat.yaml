@@ -1,7 +1,7 @@
 # The LIGGGHTS quasi-2D flat-bottomed silo of shared/reference/dem/silo_flat_bottom (README there), as
-# faithfully as the schema allows: a planar section of the 5 mm thick cell, mu(I) with the literature's
-# glass-bead constants, the friction of the front and back walls, and a free orifice whose rate the flow
-# sets. No parameter is tuned to the DEM's answer.
+# faithfully as the schema allows: a planar section of the 5 mm thick cell, the nonlocal fluidity law with
+# the literature's glass-bead constants, the friction of the front and back walls, and a free orifice whose
+# rate the flow sets. No parameter is tuned to the DEM's answer.
 scene:
   family: silo
   regime: funnel
@@ -28,7 +28,9 @@ material:
   air_viscosity: 1.0e-3    # as the thesis silo cases: conditioning (an air jet ran away at 1.8e-5)
 physics:
   rheology:
-    law: mu_I              # mu_s, mu_2, I_0: the schema's Jop et al. (2006) glass-bead values
+    law: nonlocal_fluidity # mu_s, mu_2, I_0, A: the schema's glass-bead values (Jop et al. 2006, Henann &
+                           # Kamrin 2013). benchmarks/dem_validation.py: rate 14.9 g/s against the DEM's 13.6,
+                           # 476 s, 7 rejected steps; mu_I gave 25.2 g/s and rejected 268 of 3559 steps
   segregation: true
   segregation_params:
     omega0: 0.2            # DEM: 20.00 wt % fines (its weak filling-induced sorting is not modelled)
