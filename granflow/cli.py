@@ -48,7 +48,25 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def quiet_compilers() -> None:
+    """The form compiler's C builds log every compiler command at INFO through the root logger (setuptools'
+    distutils log, which resets the root's level on every build): a filter on the root logger keeps only its
+    warnings and errors. Named loggers (ffcx, dolfinx) are untouched."""
+    import logging
+
+    root = logging.getLogger()
+    if _warnings_only not in root.filters:
+        root.addFilter(_warnings_only)
+
+
+def _warnings_only(record) -> bool:
+    import logging
+
+    return record.levelno >= logging.WARNING
+
+
 def main(argv: Optional[List[str]] = None) -> int:
+    quiet_compilers()
     args = _parser().parse_args(argv)
     try:
         if args.command == "schema":

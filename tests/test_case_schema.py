@@ -160,3 +160,21 @@ def test_exponent_without_dot_is_a_number(tmp_path):
     case = load_case(f, ["physics.rheology.eta_max=2e5"])
     assert case.material.air_viscosity == 1e-3 and case.material.diameter == 9e-4
     assert case.physics.rheology.eta_max == 2e5
+
+
+def test_compiler_chatter_is_filtered(caplog):
+    """The form compiler's C builds log each gcc command at INFO through the root logger; the CLI keeps only
+    the root logger's warnings (one filter however often main runs), named loggers untouched."""
+    import logging
+
+    cli.quiet_compilers()
+    cli.quiet_compilers()
+    root = logging.getLogger()
+    assert root.filters.count(cli._warnings_only) == 1
+    with caplog.at_level(logging.INFO):
+        logging.info("x86_64-linux-gnu-gcc -shared libffcx_forms.o")
+        logging.warning("a real warning")
+        logging.getLogger("granflow.test").info("a named logger's info")
+    messages = [r.getMessage() for r in caplog.records]
+    assert "a real warning" in messages and "a named logger's info" in messages
+    assert not any("gcc" in m for m in messages)
