@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -52,16 +53,12 @@ def quiet_compilers() -> None:
     """The form compiler's C builds log every compiler command at INFO through the root logger (setuptools'
     distutils log, which resets the root's level on every build): a filter on the root logger keeps only its
     warnings and errors. Named loggers (ffcx, dolfinx) are untouched."""
-    import logging
-
     root = logging.getLogger()
     if _warnings_only not in root.filters:
         root.addFilter(_warnings_only)
 
 
 def _warnings_only(record) -> bool:
-    import logging
-
     return record.levelno >= logging.WARNING
 
 

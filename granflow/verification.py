@@ -29,6 +29,23 @@ def rectangle_scene(nx, ny, width=1.0, height=1.0, markers=None, comm=MPI.COMM_W
     return SceneMesh(mesh, None, tags, outline)
 
 
+def l2_norm(mesh, e) -> float:
+    """sqrt(int e.e dx) at quadrature degree 8, reduced over ranks."""
+    form = fem.form(ufl.inner(e, e) * ufl.dx(domain=mesh, metadata={"quadrature_degree": 8}))
+    return math.sqrt(mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM))
+
+
+def pin_velocity(model, boundary_id: int, values) -> None:
+    """A strong condition u = values(x) (a callable of the coordinates) on the facets tagged boundary_id."""
+    Wu = model.W.sub(model.index["u"])
+    Vu, _ = Wu.collapse()
+    u_bc = fem.Function(Vu)
+    u_bc.interpolate(values)
+    facet_tags = model.scene.facet_tags
+    facets = facet_tags.indices[facet_tags.values == boundary_id]
+    model.bcs.append(fem.dirichletbc(u_bc, fem.locate_dofs_topological((Wu, Vu), 1, facets), Wu))
+
+
 def tumbler_case(**sections):
     """A resolved case of family drum (a closed box for the solver) with the given sections."""
     raw = {"name": "verification", "scene": {"family": "drum"}}

@@ -6,11 +6,10 @@ import math
 import numpy as np
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
 
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
-from granflow.verification import rectangle_scene, tumbler_case
+from granflow.verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
 
 JOP = {"mu_s": 0.38, "mu_2": 0.64, "I_0": 0.279}
 RHO, NU, D = 1500.0, 0.6, 1.0e-3          # bulk density, solid fraction, diameter
@@ -20,11 +19,6 @@ RHO_A, G = 1.0e-6, 9.81
 def chute_weight(zeta):
     """The buoyant weight normal to the bed: p = weight (h - y)."""
     return (RHO - RHO_A) * G * math.cos(zeta)
-
-
-def l2(mesh, e):
-    form = fem.form(ufl.inner(e, e) * ufl.dx(domain=mesh, metadata={"quadrature_degree": 8}))
-    return math.sqrt(mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM))
 
 
 def end_tractions(ctx, zeta, h, side_wall=None, depth=None):
@@ -68,12 +62,7 @@ def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, si
         return np.vstack([np.interp(x[1], ys, profile), np.zeros(x.shape[1])])
 
     if pinned_ends:
-        Wu = model.W.sub(model.index["u"])
-        Vu, _ = Wu.collapse()
-        u_end = fem.Function(Vu)
-        u_end.interpolate(reference)
-        ends = scene.facet_tags.indices[scene.facet_tags.values == 2]
-        model.bcs.append(fem.dirichletbc(u_end, fem.locate_dofs_topological((Wu, Vu), 1, ends), Wu))
+        pin_velocity(model, 2, reference)
     model.initial_state()
     model.assign("p", lambda x: chute_weight(zeta) * (h - x[1]), model.w)
     model.assign("u", lambda x: 0.8 * reference(x), model.w)
@@ -92,4 +81,4 @@ def relative_error(model, ys, profile):
     ue = fem.Function(V)
     ue.interpolate(lambda x: np.vstack([np.interp(x[1], ys, profile), np.zeros(x.shape[1])]))
     u = model.extract("u", model.w)
-    return l2(mesh, u - ue) / l2(mesh, ue)
+    return l2_norm(mesh, u - ue) / l2_norm(mesh, ue)

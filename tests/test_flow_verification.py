@@ -5,19 +5,13 @@ import numpy as np
 import pytest
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from granflow.closures import rheology
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
 
-from granflow.verification import rectangle_scene, tumbler_case
-
-
-def l2(mesh, e):
-    form = fem.form(ufl.inner(e, e) * ufl.dx(domain=mesh, metadata={"quadrature_degree": 8}))
-    return math.sqrt(mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM))
+from granflow.verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
 
 
 def steady_solve(model, case):
@@ -64,12 +58,7 @@ def test_slip_channel_exact(n):
     def exact(x):
         return np.vstack([np.zeros(x.shape[1]), -(f / (2 * eta)) * (x[0] * (H - x[0]) + lam * H)])
 
-    Wu = model.W.sub(model.index["u"])
-    Vu, _ = Wu.collapse()
-    u_end = fem.Function(Vu)
-    u_end.interpolate(exact)
-    ends = scene.facet_tags.indices[scene.facet_tags.values == 2]
-    model.bcs.append(fem.dirichletbc(u_end, fem.locate_dofs_topological((Wu, Vu), 1, ends), Wu))
+    pin_velocity(model, 2, exact)
     pin_pressure(model, 0.0)
     model.initial_state()
     model.assign("p", lambda x: np.zeros(x.shape[1]), model.w)
@@ -77,7 +66,7 @@ def test_slip_channel_exact(n):
     u = model.extract("u", model.w)
     x = ufl.SpatialCoordinate(scene.mesh)
     u_ex = ufl.as_vector([0.0, -(f / (2 * eta)) * (x[0] * (H - x[0]) + lam * H)])
-    rel = l2(scene.mesh, u - u_ex) / l2(scene.mesh, u_ex)
+    rel = l2_norm(scene.mesh, u - u_ex) / l2_norm(scene.mesh, u_ex)
     print(f"channel n={n}: relative L2 error {rel:.2e} (u_wall/u_max = {lam * H / (H * H / 4 + lam * H):.3f})")
     # The exact profile is quadratic, inside the P2 space: Nitsche slip is consistent, so the discrete
     # solution is exact up to round-off on every mesh (a stronger statement than a convergence order).
@@ -156,8 +145,8 @@ def solve_mms(n):
     steady_solve(model, case)
     u, p, theta = (model.extract(f, model.w) for f in ("u", "p", "theta"))
     mesh = scene.mesh
-    return {"u": l2(mesh, u - u_e) / l2(mesh, u_e), "p": l2(mesh, p - p_e) / l2(mesh, p_e),
-            "theta": l2(mesh, theta - t_e) / l2(mesh, t_e)}
+    return {"u": l2_norm(mesh, u - u_e) / l2_norm(mesh, u_e), "p": l2_norm(mesh, p - p_e) / l2_norm(mesh, p_e),
+            "theta": l2_norm(mesh, theta - t_e) / l2_norm(mesh, t_e)}
 
 
 def test_manufactured_flow_temperature():

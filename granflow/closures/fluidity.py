@@ -15,11 +15,6 @@ def smooth_abs(x):
     return ufl.sqrt(x * x + DELTA_MU ** 2)
 
 
-def excess_friction(mu, mu_s):
-    """mu - mu_s: > 0 above yield."""
-    return mu - mu_s
-
-
 def slope(rh) -> float:
     """b = (mu_2 - mu_s)/I_0, the slope of Jop et al.'s mu(I) at I = 0 (Henann & Kamrin 2013: b = 0.9377 for
     glass beads, the same constants)."""
@@ -31,7 +26,7 @@ def local_fluidity(mu, p_plus, diameter, particle_density, rh, const):
     gamma_dot = mu g_loc gives I = (mu - mu_s)/b, the linearised mu(I). mu in the denominator is bounded
     below by mu_s (g_loc vanishes below yield anyway)."""
     mu_s = const(rh.mu_s)
-    over = positive_part(excess_friction(mu, mu_s), DELTA_MU)
+    over = positive_part(mu - mu_s, DELTA_MU)
     return ufl.sqrt(p_plus / particle_density) / diameter * over / (const(slope(rh)) * ufl.max_value(mu, mu_s))
 
 

@@ -20,10 +20,9 @@ def residual(ctx, mix):
     rh = ctx.case.physics.rheology
     A = ctx.const(rh.nonlocal_amplitude)
     mu = mix.stress_ratio
-    excess = closure.excess_friction(mu, ctx.const(rh.mu_s))
     g_loc = closure.local_fluidity(mu, mix.p_plus, mix.diameter, mix.particle_density, rh, ctx.const)
     w = ctx.ops.weight
     F = ((A * mix.diameter) ** 2 * ufl.dot(ufl.grad(g), ufl.grad(s))
-         + mix.phi * closure.smooth_abs(excess) * (g - g_loc) * s) * w * ctx.dx             # (F1)
+         + mix.phi * closure.smooth_abs(mu - ctx.const(rh.mu_s)) * (g - g_loc) * s) * w * ctx.dx             # (F1)
     sc = ctx.scales
     return (1.0 / (ctx.case.physics.rheology.mu_s * sc.velocity / sc.length)) * F

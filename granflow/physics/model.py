@@ -20,6 +20,7 @@ from . import flow, fluidity, interface, temperature
 from .context import Context, Scales, TimeDerivative
 from .mixture import Mixture
 from .operators import Operators
+from .outlet import mean_cylinder_velocity, outflow_velocity, outlet_profile
 
 BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "fluidity": ["fluidity"], "interface": ["phi"],
                 "segregation": ["fines"]}
@@ -43,7 +44,6 @@ def scene_scales(case, outline) -> Scales:
         flow_velocity = 2 * abs(case.operation.rotation_speed) * length
     else:
         length = xmax - xmin if not outline.axisymmetric else 2 * xmax
-        from .outlet import mean_cylinder_velocity
         flow_velocity = mean_cylinder_velocity(case, outline)
     return Scales(length=length, velocity=math.sqrt(g * length), density=case.material.density,
                   gravity=g, flow_velocity=max(flow_velocity, 1e-12))
@@ -113,7 +113,6 @@ class Model:
         self.F = F
         self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
         if ctx.outlet_velocity is not None:
-            from .outlet import outlet_profile
             self.outlet_speed, profile = outlet_profile(case, scene.outline.axisymmetric)
             ramp = case.operation.outlet_ramp
             self.time_hooks.append(lambda t: flow.set_outlet_velocity(
@@ -185,7 +184,6 @@ class Model:
     def outlet_flux(self, expr) -> float:
         """int expr u.n over the outlet (2 pi r weight when axisymmetric), reduced over ranks; u.n the
         transport's outflow velocity (what enters a free orifice carries no grains)."""
-        from .outlet import outflow_velocity
         form = fem.form(expr * outflow_velocity(self.ctx) * self.ctx.ops.volume_weight * self.ctx.ds("outlet"))
         return self.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
