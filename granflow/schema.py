@@ -251,6 +251,19 @@ RHEOLOGY: Dict[str, Param] = {
                         source="Barker & Gray (2017), eqs 6.3-6.4"),
     "nonlocal_amplitude": F(0.48, "-", "nonlocal_fluidity: A of the cooperativity length xi = A d/sqrt(|mu - mu_s|)",
                             gt=0, source="Henann & Kamrin (2013), glass beads"),
+    "yield_smoothing": F(1.0e-2, "-", "nonlocal_fluidity: |mu - mu_s| and (mu - mu_s)+ of F1 are smoothed over this "
+                         "width of the stress ratio (their kinks at yield stall Newton)", gt=0,
+                         source="measured (thesis drum, 6 mm, from rest): at 1e-3 Newton stalled at t = 0.80 s with "
+                                "the residual at its round-off floor (the static bed's stress ratio, eta_max "
+                                "|gamma_dot|/p, is round-off at the 1e-3 level there) and dt fell to dt_min; at 1e-2 "
+                                "2 s ran in 97 steps"),
+    "interface_pressure_band": F(2.0, "-", "mu_I and nonlocal_fluidity: inside the diffuse interface the pressure "
+                                 "floor p_s grows by rho_g |g| (this x eps_phi) (1 - phi_s(phi)), the weight of the "
+                                 "band, whose pressure the mesh does not resolve; 0 = the bulk floor everywhere",
+                                 ge=0, source="measured (thesis drum, mu_I, 6 mm, from rest): with 0 the band's "
+                                              "fringe, a Coulomb material at p+ ~ p_s/2 and a little heavier than "
+                                              "air, flowed at ~g (0.3 m/s at 0.04 s) and the step failed at "
+                                              "0.085 s; 1 (44 Pa) still ran away, 2 (88 Pa) held (4 mm/s at 1 s)"),
     "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
                               source="Barker & Gray (2017)"),
     "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "

@@ -2,16 +2,17 @@
 its one-dimensional problem: on a plane at zeta the stress ratio is tan(zeta) at every depth (statics), so
     xi^2 g'' = g - g_loc(y),  xi = A d/sqrt(|tan zeta - mu_s|),  g_loc = sqrt(p/(rho_p d^2)) (tan zeta - mu_s)/(b tan zeta),
 g' = 0 at the bed and the surface (zero flux), p = rho g cos(zeta) (h - y), and u' = gamma_dot = tan(zeta) g;
-|.| and (.)+ smoothed over DELTA_MU as the law smooths them (the same problem, not an approximation of it)."""
+|.| and (.)+ smoothed over the schema's yield_smoothing as the law smooths them (the same problem, not an approximation of it)."""
 import math
 
 import numpy as np
 
-from granflow.closures import fluidity as closure
+from granflow.schema import RHEOLOGY
 
 from chute import D, JOP, NU, RHO, chute_weight, relative_error, solve_chute
 
 A = 0.48
+DELTA = RHEOLOGY["yield_smoothing"].default
 
 
 def reference(zeta, h, slip_ratio, nodes=4001):
@@ -19,10 +20,10 @@ def reference(zeta, h, slip_ratio, nodes=4001):
     mu = math.tan(zeta)
     excess = mu - JOP["mu_s"]
     b = (JOP["mu_2"] - JOP["mu_s"]) / JOP["I_0"]
-    xi2 = (A * D) ** 2 / math.sqrt(excess ** 2 + closure.DELTA_MU ** 2)
+    xi2 = (A * D) ** 2 / math.sqrt(excess ** 2 + DELTA ** 2)
     ys = np.linspace(0.0, h, nodes)
     dy = ys[1] - ys[0]
-    over = 0.5 * (excess + math.sqrt(excess ** 2 + closure.DELTA_MU ** 2))     # the law's smooth (.)+
+    over = 0.5 * (excess + math.sqrt(excess ** 2 + DELTA ** 2))     # the law's smooth (.)+
     g_loc = np.sqrt(chute_weight(zeta) * (h - ys) / (RHO / NU)) / D * over / (b * mu)
     main = np.full(nodes, 1 + 2 * xi2 / dy ** 2)
     off = np.full(nodes - 1, -xi2 / dy ** 2)

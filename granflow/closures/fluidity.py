@@ -1,18 +1,16 @@
 """Closures of the nonlocal fluidity law (Kamrin & Koval 2012; Henann & Kamrin 2013): the viscosity p/g,
-the local fluidity g_loc and the smoothed |mu - mu_s|. Pure functions of UFL expressions and case values."""
+the local fluidity g_loc and the smoothed |mu - mu_s|. Pure functions of UFL expressions and case values.
+|mu - mu_s| and (mu - mu_s)+ are smoothed over a width delta of the stress ratio (physics.rheology.
+yield_smoothing): their kinks at yield stall Newton."""
 from __future__ import annotations
 
 import ufl
 
 from .rheology import positive_part
 
-# |mu - mu_s| and (mu - mu_s)+ are smoothed over this width of the stress ratio (their kinks at yield
-# would stall Newton; 1e-3 is far below the ratios that matter, 0.01-0.3 above or below mu_s).
-DELTA_MU = 1e-3
 
-
-def smooth_abs(x):
-    return ufl.sqrt(x * x + DELTA_MU ** 2)
+def smooth_abs(x, delta):
+    return ufl.sqrt(x * x + delta * delta)
 
 
 def slope(rh) -> float:
@@ -26,7 +24,7 @@ def local_fluidity(mu, p_plus, diameter, particle_density, rh, const):
     gamma_dot = mu g_loc gives I = (mu - mu_s)/b, the linearised mu(I). mu in the denominator is bounded
     below by mu_s (g_loc vanishes below yield anyway)."""
     mu_s = const(rh.mu_s)
-    over = positive_part(mu - mu_s, DELTA_MU)
+    over = positive_part(mu - mu_s, const(rh.yield_smoothing))
     return ufl.sqrt(p_plus / particle_density) / diameter * over / (const(slope(rh)) * ufl.max_value(mu, mu_s))
 
 
