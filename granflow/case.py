@@ -86,20 +86,28 @@ class Case(Section):
     source: str = "<case>"
 
     @property
+    def equipment(self) -> str:
+        """'tumbler' or 'silo': the family's, or a user geometry's scene.geometry.equipment."""
+        return equipment(self.scene.family, self.scene.geometry)
+
+    @property
     def is_tumbler(self) -> bool:
-        return self.scene.family in schema.TUMBLERS
+        return self.equipment == "tumbler"
 
     @property
     def is_silo(self) -> bool:
-        return self.scene.family in schema.SILOS
+        return self.equipment == "silo"
 
     @property
     def run_dir(self) -> Path:
         return Path(self.output.directory or Path("runs") / self.name)
 
     def scene_hash(self) -> str:
-        """Hash of everything that determines the mesh (the mesh cache key)."""
+        """Hash of everything that determines the mesh (the mesh cache key): the scene section and, for a
+        user geometry, the file's content."""
         text = json.dumps(self.scene.to_dict(), sort_keys=True)
+        if self.scene.family == "gmsh":
+            text += hashlib.sha1(Path(self.scene.geometry.file).read_bytes()).hexdigest()
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
     def to_yaml(self) -> str:
@@ -167,7 +175,7 @@ def resolve(raw: Dict[str, Any], source: str = "<case>") -> Case:
     geometry = schema.geometry_table(family, regime)
     case = Case(_resolve_table(source, "", raw, schema.ROOT, geometry))
     case.source = source
-    _check_family_keys(source, "", raw, schema.ROOT, family)
+    _check_family_keys(source, "", raw, schema.ROOT, case)
     _cross_checks(case, source)
     return case
 
@@ -198,24 +206,33 @@ def _resolve_table(source: str, prefix: str, raw: Any, table: Dict[str, Any],
     return out
 
 
-FAMILY_PREFIXES = {"tumblers:": schema.TUMBLERS, "silos:": schema.SILOS}
+def equipment(family: str, geometry) -> str:
+    """'tumbler' or 'silo' for a scene family (a user geometry, family gmsh, states its equipment)."""
+    if family == "gmsh":
+        return geometry.get("equipment")
+    return "tumbler" if family in schema.TUMBLERS else "silo"
 
 
-def _check_family_keys(source: str, prefix: str, raw: Any, table: Dict[str, Any], family: str) -> None:
-    """A key given for the other scene family (rotation_speed on a silo, outlet_rate on a drum) would be
+FAMILY_PREFIXES = {"tumblers:": "tumbler", "silos:": "silo"}
+
+
+def _check_family_keys(source: str, prefix: str, raw: Any, table: Dict[str, Any], case: "Case") -> None:
+    """A key given for the other kind of equipment (rotation_speed on a silo, outlet_rate on a drum) would be
     silently ignored: refuse it. The schema marks such keys by their description's "tumblers:" or "silos:".
     A key at its default is not refused: a resolved case (a run's case.yaml) lists every key."""
     if not isinstance(raw, dict):
         return
+    if table == "GEOMETRY":
+        table = schema.geometry_table(case.scene.family, case.scene.regime)
     for key, value in raw.items():
         spec = table.get(key)
-        if isinstance(spec, dict):
-            _check_family_keys(source, f"{prefix}{key}.", value, spec, family)
+        if isinstance(spec, dict) or spec == "GEOMETRY":
+            _check_family_keys(source, f"{prefix}{key}.", value, spec, case)
         elif isinstance(spec, Param):
-            for marker, families in FAMILY_PREFIXES.items():
-                if spec.doc.startswith(marker) and family not in families and value != spec.default:
-                    raise CaseError(source, f"{prefix}{key}", f"applies to {marker[:-1]} only, and scene.family "
-                                    f"is {family}: remove it")
+            for marker, kind in FAMILY_PREFIXES.items():
+                if spec.doc.startswith(marker) and case.equipment != kind and value != spec.default:
+                    raise CaseError(source, f"{prefix}{key}", f"applies to {marker[:-1]} only, and the scene "
+                                    f"(scene.family {case.scene.family}) is a {case.equipment}: remove it")
 
 
 def _short(value: Any) -> str:
@@ -302,6 +319,8 @@ def _cross_checks(case: Case, source: str) -> None:
             fail(f"solver.petsc_options.{key}", "not an option of the solver's PETSc objects: names start with "
                  + ", ".join(schema.PETSC_OPTION_PREFIXES) + " (without the leading '-'); PETSc would ignore "
                  "it silently")
+    if sc.family == "gmsh":
+        _check_user_geometry(case, source)
     if case.is_tumbler:
         if sc.regime is not None:
             fail("scene.regime", f"only silos have a flow regime; family {sc.family!r} takes none")
@@ -309,6 +328,14 @@ def _cross_checks(case: Case, source: str) -> None:
             fail("scene.axisymmetric", f"tumblers are planar; family {sc.family!r} cannot be axisymmetric")
         if "opening" in g and g.opening >= g.cylinder_diameter:
             fail("scene.geometry.opening", "must be smaller than scene.geometry.cylinder_diameter")
+    elif sc.family == "gmsh":
+        if sc.regime is not None:
+            fail("scene.regime", "selects the geometry defaults of the silo families; a user geometry has none: "
+                 "remove it")
+        if case.operation.outlet_mode == "rate" and case.operation.outlet_rate is None:
+            fail("operation.outlet_rate", "required for a user geometry with operation.outlet_mode rate (the "
+                 "default rates belong to the silo families' outlets), a number > 0 (m^3/s); or outlet_mode: "
+                 "free or beverloo")
     else:
         if sc.regime is None:
             sc["regime"] = "funnel"
@@ -400,6 +427,41 @@ def _cross_checks(case: Case, source: str) -> None:
         except (KeyError, ValueError) as exc:
             fail("output.data", str(exc).strip("'\""))
         case.output["data"] = str(data)
+
+
+def _check_user_geometry(case: Case, source: str) -> None:
+    """scene.family gmsh: the file is there and describes a domain granflow can mesh (read with gmsh, not
+    meshed), with the keys its equipment needs; the file's path is made absolute."""
+    from .geometry import scene_outline
+    from .geometry.user_file import FileGeometryError
+
+    sc, g = case.scene, case.scene.geometry
+    path = Path(g.file)
+    if not path.is_absolute() and not path.is_file():
+        path = Path(source).parent / path
+    if not path.is_file():
+        raise CaseError(source, "scene.geometry.file", f"no such file {g.file!r}")
+    if path.suffix != ".geo":
+        raise CaseError(source, "scene.geometry.file", f"{g.file!r}: a gmsh .geo file is needed (its physical "
+                        "curves name the boundaries); a .msh cannot take the case's element sizes")
+    g["file"] = str(path.resolve())
+    if sc.mesh.size is None:
+        raise CaseError(source, "scene.mesh.size", "required for a user geometry (family gmsh): the element size "
+                        "in the bulk, a number > 0 (m)")
+    needed = "fill_fraction" if g.equipment == "tumbler" else "fill_level"
+    if g[needed] is None:
+        raise CaseError(source, f"scene.geometry.{needed}", f"required for a {g.equipment} (a number"
+                        + (" in (0, 1))" if needed == "fill_fraction" else ", m)"))
+    try:
+        shape = scene_outline(case)
+    except FileGeometryError as exc:
+        raise CaseError(source, "scene.geometry.file", f"{path.name}: {exc}") from None
+    if g.equipment == "silo":
+        _, y_lo, _, y_hi = shape.bounds()
+        outlet_y = shape.named_edges("outlet")[0][0][1]
+        if not y_lo < g.fill_level < y_hi or g.fill_level <= outlet_y:
+            raise CaseError(source, "scene.geometry.fill_level", f"must lie above the outlet (y = {outlet_y:g} m) "
+                            f"and below the top of the domain (y = {y_hi:g} m)")
 
 
 def available_fields(case: Case) -> List[str]:

@@ -27,7 +27,7 @@ class Discharge:
         self.volume0 = volume0
         self.has_fines = fines0 is not None
         self.fines_inside0 = self.depth * fines0 if self.has_fines else None
-        self.reference_rate = discharge_rate(case, scene.outline.axisymmetric)   # imposed, or Beverloo's
+        self.reference_rate = discharge_rate(case, scene.outline)   # imposed, or Beverloo's
         self.log = OutletLog(run.run_dir, run.comm.rank, case.material.density, self.depth * volume0,
                              case.output.samples_mode, case.output.sample_volume, case.output.samples,
                              case.physics.segregation_params.omega0 if self.has_fines else None,
@@ -69,7 +69,7 @@ class Discharge:
         """Fraction of the granular volume moving slower than STAGNANT_SPEED of the mean outlet speed."""
         m = self.run.model
         u = m.ctx.now["u"]
-        limit = STAGNANT_SPEED * self.reference_rate / outlet_area(self.case, self.run.scene.outline.axisymmetric)
+        limit = STAGNANT_SPEED * self.reference_rate / outlet_area(self.case, self.run.scene.outline)
         slow = ufl.conditional(ufl.lt(ufl.dot(u, u), limit ** 2), 1.0, 0.0)
         return m.integral(m.mixture.phi * slow) / m.integral(m.mixture.phi)
 

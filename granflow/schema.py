@@ -11,9 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
-FAMILIES = ("drum", "sdc", "adc", "silo", "tall_silo")
+FAMILIES = ("drum", "sdc", "adc", "silo", "tall_silo", "gmsh")
 TUMBLERS = ("drum", "sdc", "adc")
 SILOS = ("silo", "tall_silo")
+EQUIPMENT = ("silo", "tumbler")        # what a user geometry (family gmsh) is
 REGIMES = ("funnel", "mass")
 PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_theory", "bridgwater",
                     "schlick_2015")
@@ -152,6 +153,19 @@ GEOMETRY: Dict[str, Dict[str, Param]] = {
         "fill_level": F(0.5, "m", "initial fill height above the outlet", gt=0,
                         source="assumption: 0.1 m of air above the fill in the cylinder"),
     },
+    "gmsh": {
+        "file": S(None, "a gmsh .geo file (path relative to the case file) of one planar surface in z = 0 (y up, "
+                  "against gravity); its physical curves name every boundary: wall, outlet, top, axis "
+                  "(docs/scenes.md)", required=True),
+        "equipment": S(None, "silo (discharges through its `outlet`; `top` open) or tumbler (closed by `wall` "
+                       "only, turning about the rotation centre)", choices=EQUIPMENT, required=True),
+        "fill_level": F(None, "m", "silos: initial fill height y in the file's coordinates (granular below)",
+                        optional=True),
+        "fill_fraction": F(None, "-", "tumblers: filled fraction of the section", gt=0, lt=1, optional=True),
+        "rotation_centre_x": F(0.0, "m", "tumblers: x of the rotation axis in the file's coordinates (the "
+                               "domain is shifted so that the axis is at the origin)"),
+        "rotation_centre_y": F(0.0, "m", "tumblers: y of the rotation axis in the file's coordinates"),
+    },
 }
 
 REGIME_DEFAULTS: Dict[str, Dict[str, Dict[str, Any]]] = {
@@ -172,7 +186,8 @@ MESH_SIZE_DEFAULTS = {"drum": 0.006, "sdc": 0.006, "adc": 0.006, "silo": 0.004, 
 
 MESH: Dict[str, Param] = {
     "size": F(None, "m", "element size in the bulk; null = family default "
-              + ", ".join(f"{k} {v:g}" for k, v in MESH_SIZE_DEFAULTS.items()), gt=0, optional=True),
+              + ", ".join(f"{k} {v:g}" for k, v in MESH_SIZE_DEFAULTS.items()) + " (gmsh: required)", gt=0,
+              optional=True),
     "wall_size": F(None, "m", "element size at walls; null = no wall refinement", gt=0, optional=True),
     "outlet_size": F(None, "m", "element size at the outlet; null = no outlet refinement", gt=0,
                      optional=True),

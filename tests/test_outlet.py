@@ -6,6 +6,7 @@ import pytest
 
 from conftest import CASES
 from granflow.case import load_case
+from granflow.geometry import scene_outline
 from granflow.physics.outlet import discharge_rate, outlet_profile
 
 
@@ -19,7 +20,7 @@ def test_outlet_profile_carries_the_discharge_rate(axisymmetric, k):
         sets += ["scene.axisymmetric=false", "operation.planar_depth=0.05"]
     case = load_case(CASES / "silo_funnel.yaml", sets)
     a = case.scene.geometry.outlet_width / 2
-    _, U = outlet_profile(case, axisymmetric)
+    _, U = outlet_profile(case, scene_outline(case))
     r = np.linspace(-a if not axisymmetric else 0.0, a, 20001)
     f = U(r) * (2 * math.pi * r if axisymmetric else 0.05)
     h = r[1] - r[0]
@@ -36,9 +37,9 @@ def test_beverloo_rate_against_nedderman():
             "material.diameter=1e-3", "scene.geometry.outlet_width=0.012"]
     case = load_case(CASES / "silo_funnel.yaml", sets)
     rho = case.material.density
-    assert rho * discharge_rate(case, True) == pytest.approx(0.58 * rho * 9.81 ** 0.5 * (0.012 - 0.0015) ** 2.5, rel=1e-12)
+    assert rho * discharge_rate(case, scene_outline(case)) == pytest.approx(0.58 * rho * 9.81 ** 0.5 * (0.012 - 0.0015) ** 2.5, rel=1e-12)
     planar = load_case(CASES / "silo_funnel.yaml", sets + ["scene.axisymmetric=false", "operation.planar_depth=0.005"])
-    assert rho * discharge_rate(planar, False) == pytest.approx(
+    assert rho * discharge_rate(planar, scene_outline(planar)) == pytest.approx(
         0.58 * rho * 9.81 ** 0.5 * 0.005 * (0.012 - 0.0015) ** 1.5, rel=1e-12)
 
 

@@ -9,7 +9,7 @@ import math
 from pathlib import Path
 from typing import Optional
 
-from . import double_cone, drum, silo
+from . import double_cone, drum, silo, user_file
 from .mesher import SceneMesh, build_scene_mesh, mesh_measures, write_xdmf  # noqa: F401
 from .shapes import BOUNDARY_IDS, Outline  # noqa: F401
 
@@ -20,6 +20,10 @@ def scene_outline(case) -> Outline:
         return drum.outline(sc.geometry)
     if sc.family in ("sdc", "adc"):
         return double_cone.outline(sc.geometry, sc.family)
+    if sc.family == "gmsh":
+        m = sc.mesh
+        finest = min(s for s in (m.size, m.wall_size, m.outlet_size, m.surface_size) if s is not None)
+        return user_file.outline(sc.geometry, sc.axisymmetric, finest)
     return silo.outline(sc.geometry, sc.family, sc.axisymmetric)
 
 

@@ -15,6 +15,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from .shapes import BOUNDARY_IDS, DOMAIN_ID, Outline
+from .user_file import open_in_gmsh
 
 
 @dataclass
@@ -53,7 +54,7 @@ def _size_fields(model, outline: Outline, mesh_opts, curves_by_name: Dict[str, l
     if mesh_opts.outlet_size is not None and curves_by_name.get("outlet"):
         threshold_to(curves_by_name["outlet"], mesh_opts.outlet_size)
     if mesh_opts.surface_size is not None:
-        hs, ys, w = mesh_opts.surface_size, outline.fill_level, mesh_opts.transition
+        hs, ys, w = mesh_opts.surface_size, outline.fill_level + outline.offset[1], mesh_opts.transition
         f = model.mesh.field.add("MathEval")
         model.mesh.field.setString(f, "F", f"{hs} + ({h} - {hs}) * Min(1, Fabs(y - ({ys})) / {w})")
         fields.append(f)
@@ -95,7 +96,15 @@ def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
         geo = gmsh.model.geo
         h = mesh_opts.size
         curves_by_name: Dict[str, list] = {}
-        if outline.is_circle:
+        if outline.source_file is not None:
+            open_in_gmsh(gmsh, outline.source_file)
+            curves_by_name = _file_curves(gmsh.model)
+            surfaces = [tag for _, tag in gmsh.model.getEntities(2)]
+            gmsh.model.removePhysicalGroups()
+            # the case's sizes and triangles: the file's transfinite and recombine settings are dropped
+            gmsh.model.mesh.removeConstraints()
+            gmsh.option.setNumber("Mesh.RecombineAll", 0)
+        elif outline.is_circle:
             r = outline.radius
             c = geo.addPoint(0, 0, 0, h)
             pts = [geo.addPoint(r * math.cos(a), r * math.sin(a), 0, h) for a in np.arange(4) * math.pi / 2]
@@ -106,13 +115,14 @@ def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
             curves = [geo.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
             for curve, name in zip(curves, outline.edge_names):
                 curves_by_name.setdefault(name, []).append(curve)
-        loop = geo.addCurveLoop(curves)
-        surface = geo.addPlaneSurface([loop])
-        geo.synchronize()
+        if outline.source_file is None:
+            loop = geo.addCurveLoop(curves)
+            surfaces = [geo.addPlaneSurface([loop])]
+            geo.synchronize()
         for name, cs in curves_by_name.items():
             gmsh.model.addPhysicalGroup(1, cs, BOUNDARY_IDS[name])
             gmsh.model.setPhysicalName(1, BOUNDARY_IDS[name], name)
-        gmsh.model.addPhysicalGroup(2, [surface], DOMAIN_ID)
+        gmsh.model.addPhysicalGroup(2, surfaces, DOMAIN_ID)
         gmsh.model.setPhysicalName(2, DOMAIN_ID, "domain")
         _size_fields(gmsh.model, outline, mesh_opts, curves_by_name)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
@@ -120,6 +130,8 @@ def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.option.setNumber("Mesh.Algorithm", 6)   # Frontal-Delaunay: well-shaped triangles
         gmsh.model.mesh.generate(2)
+        if 3 in gmsh.model.mesh.getElementTypes(2):   # quadrangles a user file's Recombine still made
+            gmsh.model.mesh.splitQuadrangles()
         gmsh.model.mesh.optimize("Laplace2D")
         path.parent.mkdir(parents=True, exist_ok=True)
         # a name of this process's own: sweep members building the same cached mesh at once must not
@@ -129,6 +141,15 @@ def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
         tmp.replace(path)
     finally:
         gmsh.finalize()
+
+
+def _file_curves(model) -> Dict[str, list]:
+    """boundary name -> curve tags of a user file's physical curve groups (checked by geometry.user_file)."""
+    out: Dict[str, list] = {}
+    for dim, group in model.getPhysicalGroups(1):
+        out.setdefault(model.getPhysicalName(dim, group), []).extend(
+            int(c) for c in model.getEntitiesForPhysicalGroup(dim, group))
+    return out
 
 
 def load_msh(path: Path, comm) -> tuple:
@@ -159,6 +180,9 @@ def build_scene_mesh(outline: Outline, mesh_opts, cache_dir: Path, key: str, com
         (Path(cache_dir) / f"mesh-{key}.json").write_text(json.dumps(outline.summary(), indent=2))
     comm.Barrier()
     mesh, cell_tags, facet_tags = load_msh(path, comm)
+    if outline.offset != (0.0, 0.0):                 # a user tumbler: its rotation centre to the origin
+        mesh.geometry.x[:, 0] -= outline.offset[0]
+        mesh.geometry.x[:, 1] -= outline.offset[1]
     return SceneMesh(mesh, cell_tags, facet_tags, outline, path, from_cache)
 
 

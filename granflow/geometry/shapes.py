@@ -19,6 +19,8 @@ DOMAIN_ID = 1
 @dataclass
 class Outline:
     """A closed counter-clockwise polygon (edge i runs from vertices[i] to vertices[i+1]) or a circle.
+    A user geometry's polygon samples its file's curves finely (for the measures); the mesh comes from the
+    file itself.
 
     fill_level: height y of the initial horizontal free surface (granular below).
     axisymmetric: x is the radius r >= 0 and the body is the revolution of the section about x = 0.
@@ -29,6 +31,8 @@ class Outline:
     radius: Optional[float] = None          # circle of this radius centred at the origin
     fill_level: float = 0.0
     axisymmetric: bool = False
+    source_file: Optional[str] = None        # a user geometry: gmsh meshes this file, not the polygon
+    offset: Point = (0.0, 0.0)               # the file's coordinates minus the outline's (a tumbler's centre)
 
     @property
     def is_circle(self) -> bool:
@@ -88,6 +92,31 @@ class Outline:
             else:
                 hi = mid
         return 0.5 * (lo + hi)
+
+    def outlet(self) -> Tuple[float, float]:
+        """(x_c, width) of the outlet, a straight horizontal segment (its edges may be several): planar, its
+        centre and length; axisymmetric, it starts on the axis, x_c = 0 and width = 2 r_max."""
+        xs = [x for a, b in self.named_edges("outlet") for x in (a[0], b[0])]
+        if not xs:
+            raise ValueError(f"the {self.family} outline has no outlet")
+        if self.axisymmetric:
+            return 0.0, 2 * max(xs)
+        return 0.5 * (min(xs) + max(xs)), max(xs) - min(xs)
+
+    def width_at(self, y: float) -> float:
+        """Width of the section at height y: planar, the length of the line y inside the polygon;
+        axisymmetric, the diameter 2 r_max of the body there."""
+        if self.is_circle:
+            r = self.radius
+            return 2 * math.sqrt(max(r * r - y * y, 0.0))
+        crossings = sorted(a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+                           for a, b in self.edges() if (a[1] <= y) != (b[1] <= y))
+        if self.axisymmetric:
+            return 2 * max(crossings, default=0.0)
+        return sum(crossings[i + 1] - crossings[i] for i in range(0, len(crossings) - 1, 2))
+
+    def named_edges(self, name: str) -> List[Tuple[Point, Point]]:
+        return [edge for edge, n in zip(self.edges(), self.edge_names) if n == name]
 
     def summary(self) -> Dict[str, object]:
         out = {"family": self.family, "axisymmetric": self.axisymmetric, "area": self.area(),

@@ -113,7 +113,7 @@ class Model:
         self.F = F
         self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
         if ctx.outlet_velocity is not None:
-            self.outlet_speed, profile = outlet_profile(case, scene.outline.axisymmetric)
+            self.outlet_speed, profile = outlet_profile(case, scene.outline)
             ramp = case.operation.outlet_ramp
             self.time_hooks.append(lambda t: flow.set_outlet_velocity(
                 ctx.outlet_velocity, profile, min(1.0, t / ramp) if ramp > 0 else 1.0))

@@ -18,16 +18,17 @@ def planar_depth(case) -> float:
     return depth if depth is not None else 1.0
 
 
-def discharge_rate(case, axisymmetric: bool) -> float:
+def discharge_rate(case, outline) -> float:
     """Volumetric discharge rate Q [m^3/s]: imposed (rate), or Beverloo's law (beverloo; and for a free
-    orifice, whose rate the flow sets, Beverloo's estimate: the scale of its stall and stagnation criteria)."""
+    orifice, whose rate the flow sets, Beverloo's estimate: the scale of its stall and stagnation criteria).
+    The orifice's width is the outline's outlet."""
     op, g = case.operation, case.physics.gravity
     if op.outlet_mode == "rate":
         return op.outlet_rate
-    b = case.scene.geometry.outlet_width - op.beverloo_k * case.material.diameter
+    b = outline.outlet()[1] - op.beverloo_k * case.material.diameter
     if b <= 0:
         raise ValueError("Beverloo: outlet narrower than k d; impose operation.outlet_rate instead")
-    if axisymmetric:
+    if outline.axisymmetric:
         return op.beverloo_C * math.sqrt(g) * b ** 2.5
     return op.beverloo_C * math.sqrt(g) * planar_depth(case) * b ** 1.5
 
@@ -40,26 +41,29 @@ def outflow_velocity(ctx):
     return ufl.max_value(un, 0.0) if ctx.case.operation.outlet_mode == "free" else un
 
 
-def outlet_area(case, axisymmetric: bool) -> float:
-    width = case.scene.geometry.outlet_width
-    return math.pi * (width / 2) ** 2 if axisymmetric else width * planar_depth(case)
+def section_area(case, outline, width: float) -> float:
+    """Cross-section of a section `width` wide: a disc (axisymmetric) or width x planar depth."""
+    return math.pi * (width / 2) ** 2 if outline.axisymmetric else width * planar_depth(case)
+
+
+def outlet_area(case, outline) -> float:
+    return section_area(case, outline, outline.outlet()[1])
 
 
 def mean_cylinder_velocity(case, outline) -> float:
-    """Q over the cylinder's cross-section: the speed of a mass-flow free surface."""
-    d = case.scene.geometry.diameter
-    area = math.pi * (d / 2) ** 2 if outline.axisymmetric else d * planar_depth(case)
-    return discharge_rate(case, outline.axisymmetric) / area
+    """Q over the silo's cross-section at the fill level: the speed of a mass-flow free surface."""
+    return discharge_rate(case, outline) / section_area(case, outline, outline.width_at(outline.fill_level))
 
 
-def outlet_profile(case, axisymmetric: bool):
-    """Centre speed U0 and the profile x -> U0 (1 - (|x|/a)^k) whose integral is the discharge rate:
+def outlet_profile(case, outline):
+    """Centre speed U0 and the profile x -> U0 (1 - (|x - x_c|/a)^k) whose integral is the discharge rate:
     axisymmetric int 2 pi r U dr = U0 pi a^2 k/(k+2); planar L int U dx = U0 2 a L k/(k+1)."""
     k = case.operation.outlet_profile_exponent
-    a = 0.5 * case.scene.geometry.outlet_width
-    Q = discharge_rate(case, axisymmetric)
-    if axisymmetric:
+    x_c, width = outline.outlet()
+    a = 0.5 * width
+    Q = discharge_rate(case, outline)
+    if outline.axisymmetric:
         u0 = Q * (k + 2) / (k * math.pi * a * a)
     else:
         u0 = Q * (k + 1) / (k * 2 * a * planar_depth(case))
-    return u0, (lambda r: u0 * (1.0 - np.minimum(np.abs(r) / a, 1.0) ** k))
+    return u0, (lambda x: u0 * (1.0 - np.minimum(np.abs(x - x_c) / a, 1.0) ** k))
