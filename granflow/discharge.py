@@ -36,15 +36,16 @@ class Discharge:
         if state is not None and "outlet" in state:
             self.log.restore(state["outlet"])
             self.stagnant = {float(k): v for k, v in state.get("stagnant", {}).items()}
-        self.stop: Optional[Tuple[str, str]] = None       # (stop_reason, message) once the discharge ends
+        self.stop: Optional[Tuple[str, str, str]] = None   # (status, stop_reason, message) once it ends
 
     @property
     def fraction_discharged(self) -> float:
         return self.log.fraction_discharged
 
-    def after_step(self, t: float, dt: float, volume: float) -> None:
-        """Log the accepted step that reached t; decide whether the discharge has ended."""
+    def after_step(self, result, volume: float) -> None:
+        """Log the accepted step (a stepper.StepResult); decide whether the discharge has ended."""
         run, m, op = self.run, self.run.model, self.case.operation
+        t, dt = result.t, result.dt
         rate = self.depth * m.outlet_flux(m.ctx.now["phi"])
         nan = float("nan")
         self.log.add(t, dt, rate, self.depth * m.outlet_flux(m.ctx.now["fines"]) if self.has_fines else nan,
@@ -55,15 +56,16 @@ class Discharge:
             if mark not in self.stagnant and f >= mark:
                 self.stagnant[mark] = self.stagnant_fraction()
         if f >= op.stop_fraction:
-            self.stop = ("stop_fraction", f"discharged {f:.3f} of the initial granular volume "
-                                          f"(operation.stop_fraction = {op.stop_fraction:g})")
+            self.stop = ("completed", "stop_fraction", f"discharged {f:.3f} of the initial granular volume "
+                                                       f"(operation.stop_fraction = {op.stop_fraction:g})")
         elif t > op.outlet_ramp and rate < op.stall_fraction * self.reference_rate:
             free = op.outlet_mode == "free"
-            self.stop = ("stalled", f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the "
-                                    f"granular outflow fell to {rate / self.reference_rate:.1%} of the "
-                                    f"{'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
-                                    f"= {op.stall_fraction:g}); "
-                                    + ("the rest stands in dead zones" if free else "the outlet draws air"))
+            self.stop = ("completed", "stalled",
+                         f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow "
+                         f"fell to {rate / self.reference_rate:.1%} of the "
+                         f"{'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
+                         f"= {op.stall_fraction:g}); " + ("the rest stands in dead zones" if free else
+                                                          "the outlet draws air"))
 
     def stagnant_fraction(self) -> float:
         """Fraction of the granular volume moving slower than STAGNANT_SPEED of the mean outlet speed."""

@@ -7,7 +7,6 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 from __future__ import annotations
 
 import math
-import signal
 import sys
 import time as wallclock
 from pathlib import Path
@@ -27,7 +26,9 @@ from .output.summary import StepLog, write_summary
 from .physics.model import Model
 from .physics.segregation import omega_expression
 from .solver import NonlinearSolver
-from .timestepping import StepController, StepFailure, bdf_order, finished
+from .monitors import Checkpoints, FieldOutput, StepRow, StepStatistics, StopSignal, UnreadOptions
+from .stepper import TimeStepper
+from .timestepping import StepController, StepFailure, finished
 
 
 PROGRESS_SECONDS = 10.0                # between progress lines when the output is not a terminal
@@ -45,73 +46,6 @@ def output_expressions(model, names):
             "u_lab": lambda: frames.lab_velocity(
                 ctx.now["u"], ctx.const(frames.tumbler_rotation(case.operation.rotation_speed)), ctx.ops.x)}
     return {name: make[name]() for name in names}
-
-
-class StopSignal:
-    """SIGINT and SIGTERM during a run: the first asks the loop to end after the current step (checkpoint,
-    summary, exit 128 + signal); a second one interrupts at once (Python's default for SIGINT)."""
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(self):
-        self.received = 0
-        self.previous = {}
-        try:
-            for s in self.SIGNALS:
-                self.previous[s] = signal.signal(s, self._handle)
-        except ValueError:          # not the main thread (a run inside a thread): no handlers
-            self.previous = {}
-
-    def _handle(self, signum, frame):
-        if self.received:
-            self.restore()
-            raise KeyboardInterrupt
-        self.received = signum
-
-    def restore(self) -> None:
-        for s, handler in self.previous.items():
-            signal.signal(s, handler)
-        self.previous = {}
-
-
-class StepRecord:
-    """The run's step statistics for summary.json: dt and Newton iterations of every accepted step (a
-    resumed run takes its earlier steps from the step log, as kept on resuming) and the extremes of omega
-    and c seen."""
-
-    def __init__(self, run, state, steplog):
-        self.run = run
-        self.dts, self.iterations = [], []
-        self.omega_seen, self.c_seen = [math.inf, -math.inf], [math.inf, -math.inf]
-        if state is not None:
-            rows = run.comm.bcast(steplog.kept if run.comm.rank == 0 else None, root=0)
-            self.dts = [float(r["dt"]) for r in rows]
-            self.iterations = [int(r["newton_iterations"]) for r in rows]
-            self.omega_seen = state.get("omega_seen", self.omega_seen)
-            self.c_seen = state.get("c_seen", self.c_seen)
-
-    def add(self, dt: float, iterations: int) -> None:
-        self.dts.append(dt)
-        self.iterations.append(iterations)
-        if "fines" in self.run.model.index:
-            lo, hi = self.run.omega_range()
-            self.omega_seen = [min(self.omega_seen[0], lo), max(self.omega_seen[1], hi)]
-            c_lo, c_hi = self.run.field_range("fines")
-            self.c_seen = [min(self.c_seen[0], c_lo), max(self.c_seen[1], c_hi)]
-
-    def state(self):
-        return {"omega_seen": self.omega_seen, "c_seen": self.c_seen}
-
-    def summary(self):
-        its, dts = self.iterations, self.dts
-        return {"newton_iterations_per_step": {"mean": float(np.mean(its)) if its else 0.0,
-                                               "max": int(max(its)) if its else 0},
-                "dt": {"min": min(dts) if dts else None, "mean": float(np.mean(dts)) if dts else None,
-                       "max": max(dts) if dts else None}}
-
-    def fines_summary(self):
-        return {"omega_granular": {"min": self.omega_seen[0], "max": self.omega_seen[1]},
-                "fines_volume_fraction": {"min": self.c_seen[0], "max": self.c_seen[1]}}
 
 
 class Run:
@@ -222,7 +156,9 @@ class Run:
 
     # -- the loop -----------------------------------------------------------------------------------
     def execute(self, resume: bool = False) -> int:
-        case, m, ctl = self.case, self.model, self.controller
+        """The run: the stepper advances the model one accepted step at a time and the monitors do, each, one
+        job after every step (statistics, step log, discharge, signals, fields, checkpoints)."""
+        case, m = self.case, self.model
         rank = self.comm.rank
         if rank == 0:
             self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -237,111 +173,61 @@ class Run:
         volume0 = self.granular_volume()
         has_fines = "fines" in m.index
         fines0 = self.fines_volume() if has_fines else None
-        t, step, history, dt_prev, next_output = 0.0, 0, 0, None, 0.0
-        newton_total, rejected_total = 0, 0
+        stepper = TimeStepper(m, self.solver, self.controller, case.solver.predictor, self.inadmissible,
+                              self.max_speed, m.ctx.h_min, self.log)
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
         if state is not None:
-            t, step, history, dt_prev = state["t"], state["step"], state["history"], state["dt_prev"]
-            ctl.dt, next_output = state["dt"], state["next_output"]
-            newton_total, rejected_total, volume0 = state["newton_total"], state["rejected"], state["volume0"]
+            stepper.restore(state)
+            volume0 = state["volume0"]
             m.w_n.x.scatter_forward()
             m.w_nm1.x.scatter_forward()
             m.w.x.array[:] = m.w_n.x.array
-            self.log(f"resumed from {self.run_dir / 'checkpoint'} at t = {t:g} s, step {step}")
+            self.log(f"resumed from {self.run_dir / 'checkpoint'} at t = {stepper.t:g} s, step {stepper.step}")
         elif resume:
             self.log(f"no checkpoint in {self.run_dir}: starting from t = 0")
-        discharge = Discharge(self, volume0, fines0, state, t) if case.is_silo and "phi" in m.index else None
-        writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{step}.xdmf"),
+        discharge = Discharge(self, volume0, fines0, state, stepper.t) if case.is_silo and "phi" in m.index else None
+        writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{stepper.step}.xdmf"),
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
-        steplog = StepLog(self.run_dir / "steps.csv", rank, resume_step=step if state is not None else None)
+        fields = FieldOutput(writer, case.output.interval, state)
+        steplog = StepLog(self.run_dir / "steps.csv", rank, resume_step=stepper.step if state is not None else None)
+        statistics = StepStatistics(self, state, steplog)
         m.w.x.array[:] = m.w_n.x.array
         t_end = case.time.end_time
-        h = m.ctx.h_min
-        last_checkpoint = wallclock.time()
-        status, message, failure, stop_reason = "completed", "reached the end time", None, "end_time"
-        record = StepRecord(self, state, steplog)
+        status, message, stop_reason = "completed", "reached the end time", "end_time"
         volume = volume0
 
         def save_checkpoint():
-            extra = discharge.state() if discharge is not None else {}
-            checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, dict({
-                "t": t, "step": step, "history": history, "dt_prev": dt_prev, "dt": ctl.dt,
-                "next_output": next_output, "newton_total": newton_total, "rejected": rejected_total,
-                "volume0": volume0, **record.state()}, **extra))
+            parts = [stepper.state(), fields.state(), statistics.state(), {"volume0": volume0}]
+            if discharge is not None:
+                parts.append(discharge.state())
+            checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {k: v for p in parts for k, v in p.items()})
 
-        stop_signal, received, options_checked = StopSignal(), 0, False
+        signals = StopSignal(self.comm)
+        ending = [monitor for monitor in (discharge, signals) if monitor is not None]   # may end the run
+        checkpoints = Checkpoints(save_checkpoint, case.output.checkpoint_steps, case.output.checkpoint_minutes)
+        rows, options = StepRow(self, steplog), UnreadOptions(self)
         try:
             if state is None:
-                writer.write(t)
-                next_output = case.output.interval
-            while not finished(t, t_end):
-                speed = self.max_speed()
-                dt = ctl.propose(t, t_end, speed, h)
-                rejected_here = 0
-                while True:
-                    m.set_time(t + dt)
-                    m.ctx.ddt.set(dt, dt_prev, bdf_order(history))
-                    if case.solver.predictor and history >= 1 and dt_prev:
-                        r = dt / dt_prev
-                        m.w.x.array[:] = m.w_n.x.array + r * (m.w_n.x.array - m.w_nm1.x.array)
-                    else:
-                        m.w.x.array[:] = m.w_n.x.array
-                    result = self.solver.solve()
-                    newton_total += result.iterations
-                    problem = None if not result.converged else self.inadmissible()
-                    if result.converged and problem is None:
-                        break
-                    reason = result.reason_name if problem is None else f"converged to {problem}"
-                    m.w.x.array[:] = m.w_n.x.array
-                    failure = {"time": t + dt, "dt": dt, "reason": reason, "iterations": result.iterations}
-                    rejected_here += 1
-                    rejected_total += 1
-                    self.log(f"\n  step at t = {t + dt:.6g} s, dt = {dt:.3g} s failed "
-                             f"({reason} after {result.iterations} its): retrying smaller")
-                    dt = ctl.rejected_step(dt)
-                m.w_nm1.x.array[:] = m.w_n.x.array
-                m.w_n.x.array[:] = m.w.x.array
-                t += dt
-                step += 1
-                history += 1
-                dt_prev = dt
-                ctl.accepted(dt, result.iterations)
-                record.add(dt, result.iterations)
-                if not options_checked:          # every PETSc object has read its options by now
-                    options_checked = True
-                    for key in self.solver.unused_user_options():
-                        self.log(f"granflow: warning: PETSc did not read solver.petsc_options.{key}: a misspelled or "
-                                 "inapplicable option has no effect", error=True)
+                fields.write_initial()
+            while not finished(stepper.t, t_end):
+                result = stepper.advance(t_end)
+                statistics.after_step(result)
+                options.after_step(result)
                 volume = self.granular_volume()
-                th = self.field_range("theta")
-                steplog.add({"step": step, "t": t, "dt": dt, "newton_iterations": result.iterations,
-                             "rejected_before": rejected_here, "max_speed": self.max_speed(),
-                             "theta_min": th[0], "theta_max": th[1], "granular_volume": volume,
-                             "wall_time": wallclock.time() - self.wall0})
-                ended = None
-                if discharge is not None:
-                    discharge.after_step(t, dt, volume)
-                    ended = discharge.stop
-                received = self.comm.allreduce(stop_signal.received, op=MPI.MAX)   # every rank stops together
-                if t >= next_output * (1 - 1e-9) or finished(t, t_end) or ended or received:
-                    writer.write(t)
-                    while next_output <= t * (1 + 1e-9):
-                        next_output += case.output.interval
-                if step % case.output.checkpoint_steps == 0 or \
-                        wallclock.time() - last_checkpoint > 60 * case.output.checkpoint_minutes:
-                    save_checkpoint()
-                    last_checkpoint = wallclock.time()
-                self._progress(t, t_end, dt, result.iterations, step,
+                rows.after_step(result, volume)
+                for monitor in ending:
+                    monitor.after_step(result, volume)
+                stop = next((monitor.stop for monitor in ending if monitor.stop), None)
+                fields.after_step(result, last=stop is not None or finished(result.t, t_end))
+                checkpoints.after_step(result)
+                self._progress(result.t, t_end, result.dt, result.iterations, result.step,
                                discharge.fraction_discharged if discharge is not None else None)
-                if received:
-                    status, stop_reason = "interrupted", "interrupted"
-                    message = f"interrupted by {signal.Signals(received).name} after the step to t = {t:.6g} s"
-                    break
-                if ended:
-                    stop_reason, message = ended
+                if stop:
+                    status, stop_reason, message = stop
                     break
         except StepFailure as exc:
             status, stop_reason = "failed", "failed"
+            failure = stepper.failure
             hot = self.solver.residual_hotspot() if failure else {}
             message = (f"{exc}: SNES {failure['reason']} after {failure['iterations']} iterations at "
                        f"t = {failure['time']:.6g} s; largest residual in {hot.get('field')} at "
@@ -350,19 +236,20 @@ class Run:
         except FloatingPointError as exc:
             status, message, stop_reason = "failed", str(exc), "failed"
         finally:
-            stop_signal.restore()
+            signals.restore()
         save_checkpoint()
         writer.close()
         steplog.close()
         self.solver.close()
-        self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {rejected_total} rejected)")
+        t, step = stepper.t, stepper.step
+        self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {stepper.rejected_total} rejected)")
         summary = {
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
             "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
-            "ranks": self.comm.size, "blocks": m.blocks, "steps": step, "rejected_steps": rejected_total,
-            "newton_iterations_total": newton_total,
-            **record.summary(),
+            "ranks": self.comm.size, "blocks": m.blocks, "steps": step, "rejected_steps": stepper.rejected_total,
+            "newton_iterations_total": stepper.newton_total,
+            **statistics.summary(),
             # closed scenes: the drift of the conserved granular volume; a silo's balance (below) counts
             # what left through the outlet
             "granular_volume": {"initial": volume0, "final": volume} if discharge is not None else
@@ -374,12 +261,12 @@ class Run:
         if has_fines:
             fines = self.fines_volume()
             summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}
-            summary.update(record.fines_summary())
+            summary.update(statistics.fines_summary())
         write_summary(self.run_dir / "summary.json", rank, summary)
         if status == "interrupted":
             self.log(f"granflow: {message}; checkpoint written. Continue with: granflow run {case.source} "
                      f"--resume {self.run_dir}", error=True)
-            return 128 + received
+            return 128 + signals.shared
         if status != "completed":
             self.log(f"granflow: run failed: {message}. Last good state: {self.run_dir / 'checkpoint'}", error=True)
             return 3
