@@ -12,6 +12,7 @@ from typing import Dict, Optional, Tuple
 import ufl
 
 from .output.outlet_log import OutletLog
+from .output.samples import sample_statistics
 from .physics.outlet import discharge_rate, outlet_area, planar_depth
 
 STAGNANT_MARKS = (0.1, 0.3, 0.6)      # fractions discharged at which the stagnant fraction is measured
@@ -99,6 +100,5 @@ class Discharge:
             reference = self.stagnant.get(0.3, self.stagnant[max(self.stagnant)])
             s["flow_regime"] = "funnel" if reference > FUNNEL_STAGNANT else "mass"
         if samples:
-            from .postprocess.silo import sample_statistics
             s.update(sample_statistics(self.case, samples))
         return s

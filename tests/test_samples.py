@@ -1,4 +1,6 @@
 """Outlet samples (output/samples.py) cut from a known discharge curve: exact fines per sample."""
+import math
+
 import numpy as np
 import pytest
 
@@ -39,3 +41,16 @@ def test_fixed_volume_samples_are_complete_and_capped():
 def test_unknown_mode_is_refused():
     with pytest.raises(ValueError, match="equal_mass"):
         samples.cut(V, F, "by_eye", 5, 1.0, 20.0, 1.0, 0.25)
+
+
+def test_sample_statistics_by_hand():
+    """sigma^2 about the known fraction (thesis eq. 4.1), Poole's random-mixture deviation and MI (eq. 4.3),
+    against numbers worked by hand: fractions 0.1, 0.3 about 0.2 give sigma^2 = 0.01; p = 0.2, particle
+    masses 1 and 8 mg, sample 1 g: sigma_R^2 = 0.2*0.8*(0.2*8e-6 + 0.8*1e-6)/1e-3 = 3.84e-4, so
+    MI = sqrt(3.84e-4)/0.1 = 0.19596."""
+    from granflow.output.samples import mixing_index, poole_random_deviation, sample_variance
+    assert sample_variance([0.1, 0.3], 0.2) == pytest.approx(0.01, rel=1e-12)
+    sigma_r = poole_random_deviation(0.2, 1e-3, 1e-6, 8e-6)
+    assert sigma_r ** 2 == pytest.approx(3.84e-4, rel=1e-12)
+    assert mixing_index([0.1, 0.3], 0.2, sigma_r) == pytest.approx(math.sqrt(3.84e-4) / 0.1, rel=1e-12)
+    assert mixing_index([0.2, 0.2], 0.2, sigma_r) == float("inf")

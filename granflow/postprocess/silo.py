@@ -1,52 +1,14 @@
-"""Silo measures (thesis ch. 4-5): the samples' variance (eq. 4.1) and Poole mixing index (eq. 4.3),
-the NRMSE of the normalized fines fraction against measured points, and the outlet plot."""
+"""Silo measures of a run's files (thesis ch. 4-5): the NRMSE of the normalized fines fraction against
+measured points and the outlet plot. The samples' variance and mixing index are in output/samples.py."""
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from ..measured import read_columns
-
-
-def sample_variance(fractions: Sequence[float], omega0: float) -> float:
-    """sigma^2 = sum (y_i - mu)^2 / N with mu the known (initial) fines fraction (eq. 4.1)."""
-    y = np.asarray(fractions, dtype=float)
-    return float(np.mean((y - omega0) ** 2)) if y.size else float("nan")
-
-
-def poole_random_deviation(omega0: float, sample_mass: float, fine_particle_mass: float,
-                           coarse_particle_mass: float) -> float:
-    """sigma_R of a random binary mixture of unequal particles (Poole et al. 1964):
-    sigma_R^2 = p q (p w_q + q w_p) / W, p = fines fraction, w_p, w_q the particle masses, W the sample mass."""
-    p, q = omega0, 1.0 - omega0
-    return math.sqrt(p * q * (p * coarse_particle_mass + q * fine_particle_mass) / sample_mass)
-
-
-def mixing_index(fractions: Sequence[float], omega0: float, sigma_random: float) -> float:
-    """MI = sigma_R / s (eq. 4.3): 1 for a random mixture, -> 0 as the samples segregate."""
-    s = math.sqrt(sample_variance(fractions, omega0))
-    return sigma_random / s if s > 0 else float("inf")
-
-
-def sample_statistics(case, samples: Sequence[Dict[str, float]]) -> Dict[str, float]:
-    """sample_variance (eq. 4.1) and mixing_index (eq. 4.3) of the samples' fines fractions, with Poole's
-    sigma_R for samples of their mean mass (particle density rho_g / solid_fraction)."""
-    mat = case.material
-    rho_p = mat.density / mat.solid_fraction
-
-    def particle(d):
-        return rho_p * math.pi * d ** 3 / 6
-
-    omega0 = case.physics.segregation_params.omega0
-    fractions = [s["fines_fraction"] for s in samples]
-    sample_mass = float(np.mean([s["mass"] for s in samples]))
-    sigma_r = poole_random_deviation(omega0, sample_mass, particle(mat.fine_diameter), particle(mat.coarse_diameter))
-    return {"sample_variance": sample_variance(fractions, omega0),
-            "mixing_index": mixing_index(fractions, omega0, sigma_r)}
 
 
 def read_measured(path: Path) -> Tuple[List[float], List[float], str]:
