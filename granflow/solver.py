@@ -171,6 +171,7 @@ class NonlinearSolver:
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         x.copy(self.w.vector)
         self.w.vector.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        self.model.at_iterate()
 
     def _residual(self, snes, x, b):
         self._update(x)
@@ -182,6 +183,7 @@ class NonlinearSolver:
         set_bc(b, self.bcs, x, -1.0)
 
     def _jacobian(self, snes, x, A, P):
+        self._update(x)
         A.zeroEntries()
         assemble_matrix(A, self.a, bcs=self.bcs)
         A.assemble()

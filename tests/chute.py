@@ -37,7 +37,7 @@ def end_tractions(ctx, zeta, h, side_wall=None, depth=None):
 
 
 def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, side_wall=None, depth=None,
-                pinned_ends=False):
+                pinned_ends=False, solver=None):
     """The steady chute on n x n cells with the case's `rheology` section; (ys, profile) the reference
     velocity, (x 0.8) the initial guess, as `fluidity` (ys, g) is for g; the ends carry uniform flow's traction,
     or with pinned_ends the reference velocity (a weaker test: the ends hold the interior near it)."""
@@ -50,7 +50,8 @@ def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, si
         operation["planar_depth"] = depth
     case = tumbler_case(
         physics={"interface": False, "rheology": dict(pressure_floor=1e-4, shear_rate_floor=1e-4, **rheology)},
-        operation=operation, material=material, solver={"quadrature_degree": 6, "atol": 1e-12, "rtol": 1e-12})
+        operation=operation, material=material,
+        solver={"quadrature_degree": 6, "atol": 1e-12, "rtol": 1e-12, **(solver or {})})
     scene = rectangle_scene(n, n, h, h, markers={
         "wall": lambda x: np.isclose(x[1], 0.0),
         "top": lambda x: np.isclose(x[1], h),

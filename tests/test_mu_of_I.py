@@ -23,7 +23,8 @@ def test_partial_regularisation_is_continuous_and_well_posed():
     assert 0.01 < mu_of_I.regularisation_constants(*JOP.values(), 0.0, 1.9)[0] < 0.03
 
 
-def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation="barker_gray", pinned_ends=False):
+def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation="barker_gray", pinned_ends=False,
+          solver=None):
     """The mu(I) chute (tests/chute.py) against its exact profile: I(y) from the stress ratio
     tan(zeta) - mu_w (h - y)/W (side walls) or tan(zeta), gamma_dot = I sqrt(p/rho_p)/d."""
     zeta = math.radians(zeta_deg)
@@ -45,7 +46,7 @@ def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation
     profile = (u_slip + from_surface[-1] - from_surface)[::-1]
     rheology = dict(law="mu_I", regularisation=regularisation, eta_min=0.0, **JOP)
     model = solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, side_wall=side_wall, depth=depth,
-                        pinned_ends=pinned_ends)
+                        pinned_ends=pinned_ends, solver=solver)
     return model, local_I, (ys, profile)
 
 
@@ -66,6 +67,16 @@ def test_bagnold_profile_on_an_inclined_plane_converges():
     orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(2)]
     print(f"Bagnold chute: L2 errors {['%.2e' % e for e in errors]}, orders {['%.2f' % o for o in orders]}")
     assert orders[-1] > 1.7, orders
+
+
+def test_damped_viscosity_derivative_changes_the_path_not_the_solution():
+    """solver.viscosity_derivative scales only the Jacobian's derivative of eta: the residual is the same,
+    so Newton with 0.9 of the derivative converges to the same chute flow (to 1e-8 of the surface speed, far
+    above the solves' 1e-12 tolerance times the problem's conditioning, set before measuring)."""
+    full, _, _ = chute(8, 25.0, 0.02, slip_ratio=2.0)
+    damped, _, _ = chute(8, 25.0, 0.02, slip_ratio=2.0, solver={"viscosity_derivative": 0.9})
+    u_full, u_damped = full.w.x.array[full.dofs("u")], damped.w.x.array[damped.dofs("u")]
+    assert np.max(np.abs(u_damped - u_full)) < 1e-8 * np.max(np.abs(u_full))
 
 
 def test_side_wall_friction_sets_the_stress_ratio():

@@ -2,6 +2,8 @@
 granular viscosity (R1), strain rate, shear rate, positive pressure and particle diameter."""
 from __future__ import annotations
 
+import ufl
+
 from ..closures import fluidity, mu_of_I, rheology
 
 
@@ -52,8 +54,9 @@ class Mixture:
             self.eta_g = self.eta_min + fluidity.viscosity(now["fluidity"], self.p_plus, self.shear_floor,
                                                            self.eta_max)                            # (F1)
         elif rh.law == "mu_I":
-            self.eta_g = self.eta_min + mu_of_I.viscosity(self.shear, self.p_plus, self.diameter,
-                                                          self.particle_density, rh, self.eta_max)  # (R2)
+            eta = mu_of_I.viscosity(self.shear, self.p_plus, self.diameter, self.particle_density, rh,
+                                    self.eta_max)                                                  # (R2)
+            self.eta_g = self.eta_min + self.damped_derivative(eta, case.solver.viscosity_derivative)
         else:
             self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
                                                      self.theta_star, self.eta_max, self.theta_min,
@@ -66,6 +69,15 @@ class Mixture:
         if case.is_tumbler and "phi" in now:
             phi_r = c(mat.air_relief_fraction)
             self.air_relief = 1 - rheology.phase_indicator(now["phi"] / phi_r)
+
+    def damped_derivative(self, expr, alpha: float):
+        """expr with its derivative scaled by alpha in Newton's Jacobian, its value unchanged:
+        expr(w_k) + alpha (expr(w) - expr(w_k)), w_k the current iterate. alpha = 1 is Newton; 0 freezes
+        expr at the iterate (Picard for the viscosity: the Jacobian keeps eta D(du) only)."""
+        if alpha == 1.0 or not self.ctx.linearisation_point:
+            return expr
+        frozen = ufl.replace(expr, self.ctx.linearisation_point)
+        return frozen + self.ctx.const(alpha) * (expr - frozen)
 
     @property
     def stress_ratio(self):

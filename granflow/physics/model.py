@@ -81,6 +81,8 @@ class Model:
                       gravity=self.gravity, quadrature_degree=case.solver.quadrature_degree,
                       h=ufl.CellDiameter(mesh), h_min=h_min)
         self.ctx = ctx
+        self.w_iterate = fem.Function(self.W, name="w_iterate")      # w at the current Newton iterate
+        ctx.linearisation_point[self.w] = self.w_iterate
         if len(self.fields) == 1:
             now, prev, older, tests = [self.w], [self.w_n], [self.w_nm1], [ufl.TestFunction(self.W)]
         else:
@@ -171,6 +173,10 @@ class Model:
         self.w_n.x.scatter_forward()
         self.w_nm1.x.array[:] = self.w_n.x.array
         self.w.x.array[:] = self.w_n.x.array
+
+    def at_iterate(self) -> None:
+        """Record the Newton iterate w (the solver calls this whenever it sets w): w_iterate = w."""
+        self.w_iterate.x.array[:] = self.w.x.array
 
     def set_time(self, t: float) -> None:
         """Time-dependent data at the new time level t: rotating gravity (eq. 3.8-3.9)."""
