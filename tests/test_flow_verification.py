@@ -74,6 +74,75 @@ def test_slip_channel_exact(n):
 
 
 # ------------------------------------------------------------------------------------------------
+# The tumbler frame's forces on exact states: Coriolis on a plug flow, centrifugal on a fluid at rest
+# ------------------------------------------------------------------------------------------------
+OMEGA = 2.0          # rad/s, the tumbler's rotation speed (its angular velocity in the lab is -OMEGA e_z)
+
+
+def rotating_channel(n, v0, coriolis, centrifugal):
+    """The slip channel in a tumbler's frame, free slip (slip length 1e12 m) on the walls, the ends pinned
+    to the plug flow (0, v0), p pinned to 0 at the origin; steady."""
+    case = tumbler_case(
+        physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0},
+                 "coriolis": coriolis, "centrifugal": centrifugal},
+        operation={"rotation_speed": OMEGA}, material=dict(MATERIAL, slip_ratio=1e15))
+    scene = rectangle_scene(n, 2 * n, H, LENGTH, markers={
+        "wall": lambda x: np.isclose(x[0], 0.0) | np.isclose(x[0], H),
+        "outlet": lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
+    model = Model(case, scene)
+    pin_velocity(model, 2, lambda x: np.vstack([np.zeros(x.shape[1]), np.full(x.shape[1], v0)]))
+    pin_pressure(model, 0.0)
+    model.initial_state()
+    model.assign("u", lambda x: np.vstack([np.zeros(x.shape[1]), np.full(x.shape[1], v0)]), model.w)
+    model.assign("p", lambda x: np.zeros(x.shape[1]), model.w)
+    steady_solve(model, case)
+    return model, case
+
+
+def test_coriolis_force_on_a_plug_flow_is_exact():
+    """A plug flow (0, V) across the tumbler's frame turning at Omega = -omega e_z: -2 rho Omega x u =
+    (-2 rho omega V, 0) is held by the pressure, p = -2 rho omega V x - (rho - rho_a) g y (typed in here,
+    not from the code's frames), linear, so P2/P1 hold it to round-off; the flow stays the plug."""
+    v0 = 0.1
+    model, case = rotating_channel(4, v0, coriolis=True, centrifugal=False)
+    mat, g = case.material, case.physics.gravity
+
+    def p_exact(mesh):
+        x = ufl.SpatialCoordinate(mesh)
+        return -2 * mat.density * OMEGA * v0 * x[0] - (mat.density - mat.air_density) * g * x[1]
+
+    x = ufl.SpatialCoordinate(model.mesh)
+    p = model.extract("p", model.w)
+    u = model.extract("u", model.w)
+    assert l2_norm(model.mesh, p - p_exact(model.mesh)) / l2_norm(model.mesh, p_exact(model.mesh)) < 1e-8
+    assert l2_norm(model.mesh, u - ufl.as_vector([0 * x[0], v0 + 0 * x[0]])) < 1e-8 * v0 * math.sqrt(H * LENGTH)
+    # and without the force the pressure has no such slope: the term is what the test sees
+    off, _ = rotating_channel(4, v0, coriolis=False, centrifugal=False)
+    slope = l2_norm(off.mesh, off.extract("p", off.w) - p_exact(off.mesh)) / math.sqrt(H * LENGTH)
+    assert slope > 0.1 * 2 * mat.density * OMEGA * v0 * H
+
+
+def test_centrifugal_force_on_a_fluid_at_rest_converges():
+    """A fluid at rest in the tumbler's frame (turning with it): rho omega^2 x is held by p = rho omega^2
+    (x^2 + y^2)/2 - (rho - rho_a) g y (typed in here). The quadratic part is outside P1: the pressure's L2
+    error converges at order 2 (expected, set before measuring: P1 interpolation), and the spurious
+    velocity with it."""
+    p_errors, u_sizes = [], []
+    for n in (4, 8, 16):
+        model, case = rotating_channel(n, 0.0, coriolis=True, centrifugal=True)
+        mat, g = case.material, case.physics.gravity
+        x = ufl.SpatialCoordinate(model.mesh)
+        p_exact = mat.density * OMEGA ** 2 * (x[0] ** 2 + x[1] ** 2) / 2 - (mat.density - mat.air_density) * g * x[1]
+        p_errors.append(l2_norm(model.mesh, model.extract("p", model.w) - p_exact) / l2_norm(model.mesh, p_exact))
+        u_sizes.append(l2_norm(model.mesh, model.extract("u", model.w)))
+    orders = [math.log(p_errors[i] / p_errors[i + 1]) / math.log(2) for i in range(2)]
+    print(f"centrifugal: p errors {['%.2e' % e for e in p_errors]}, orders {['%.2f' % o for o in orders]}, "
+          f"|u| {['%.1e' % v for v in u_sizes]}")
+    assert orders[-1] > 1.8, orders
+    assert u_sizes[-1] < u_sizes[0]
+
+
+# ------------------------------------------------------------------------------------------------
 # Manufactured steady solution of flow + temperature with the full eta(theta) law and dissipation
 # ------------------------------------------------------------------------------------------------
 MMS_MATERIAL = {"density": 10.0, "diameter": 0.1, "theta_star": 1.0, "eta0": 4.0, "k0": 4.0,
