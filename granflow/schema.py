@@ -470,13 +470,14 @@ SOLVER: Dict[str, Any] = {
                         source="measured (coarse funnel silo to 91 %): with 0 the balances closed to 6.6e-4 "
                                "(granular) and 6.0e-4 (fines), accepted predictors leaving their residual; with 1 "
                                "to 1.5e-9 and 1.3e-7 for 12 % more wall time"),
-    "viscosity_derivative": F(1.0, "-", "mu_I: the fraction alpha of the granular viscosity's derivative kept in "
-                              "Newton's Jacobian (1 = Newton; 0 = Picard for the viscosity, eta D(du) only); the "
-                              "residual, hence the solution, is the same", ge=0, le=1,
-                              source="measured (mu_I, free orifice): eccentric hopper at 8 mm to 0.6 s, 18 failed steps "
-                                     "at 1 (Newton 2-cycles at the free surface), 2 at 0.9 (490 steps against 379); "
-                                     "0.5 and 0 converge linearly and crawl; DEM silo to 0.145 s, 4 rejected at 0.9 "
-                                     "against 10 but 262 steps against 179: no gain in steps, default kept at 1"),
+    "viscosity_derivative": F(1.0, "-", "mu_I and nonlocal_fluidity: the fraction alpha of the granular viscosity's "
+                              "derivative kept in Newton's Jacobian (1 = Newton; 0 = Picard for the viscosity, "
+                              "eta D(du) only); the residual, hence the solution, is the same", ge=0, le=1,
+                              source="measured: mu_I, eccentric hopper at 8 mm to 0.6 s: 18 failed steps at 1 "
+                                     "(Newton 2-cycles at the free surface), 2 at 0.9 (490 steps against 379), 0.5 and "
+                                     "0 converge linearly and crawl; nonlocal_fluidity, thesis ADC: fails at t = 0.033 s "
+                                     "at 1, runs 0.3 s at 0.9 (as a retry value only it did not help), but the DEM silo "
+                                     "takes 212 steps for its first second at 0.9 against 121 at 1: default 1"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),

@@ -51,12 +51,12 @@ class Mixture:
         if rh.law in ("mu_I", "nonlocal_fluidity") and self.p_plus is None:
             self.eta_g = None          # these laws need the pressure: no viscosity without the flow block
         elif rh.law == "nonlocal_fluidity":
-            self.eta_g = self.eta_min + fluidity.viscosity(now["fluidity"], self.p_plus, self.shear_floor,
-                                                           self.eta_max)                            # (F1)
+            eta = fluidity.viscosity(now["fluidity"], self.p_plus, self.shear_floor, self.eta_max)  # (F1)
+            self.eta_g = self.eta_min + self.damped_derivative(eta)
         elif rh.law == "mu_I":
             eta = mu_of_I.viscosity(self.shear, self.p_plus, self.diameter, self.particle_density, rh,
                                     self.eta_max)                                                  # (R2)
-            self.eta_g = self.eta_min + self.damped_derivative(eta, case.solver.viscosity_derivative)
+            self.eta_g = self.eta_min + self.damped_derivative(eta)
         else:
             self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
                                                      self.theta_star, self.eta_max, self.theta_min,
@@ -70,10 +70,11 @@ class Mixture:
             phi_r = c(mat.air_relief_fraction)
             self.air_relief = 1 - rheology.phase_indicator(now["phi"] / phi_r)
 
-    def damped_derivative(self, expr, alpha: float):
-        """expr with its derivative scaled by alpha in Newton's Jacobian, its value unchanged:
-        expr(w_k) + alpha (expr(w) - expr(w_k)), w_k the current iterate. alpha = 1 is Newton; 0 freezes
-        expr at the iterate (Picard for the viscosity: the Jacobian keeps eta D(du) only)."""
+    def damped_derivative(self, expr):
+        """expr with its derivative scaled by alpha = solver.viscosity_derivative in Newton's Jacobian, its
+        value unchanged: expr(w_k) + alpha (expr(w) - expr(w_k)), w_k the current iterate. alpha = 1 is
+        Newton; 0 freezes expr at the iterate (Picard for the viscosity: the Jacobian keeps eta D(du) only)."""
+        alpha = self.ctx.case.solver.viscosity_derivative
         if alpha == 1.0 or not self.ctx.linearisation_point:
             return expr
         frozen = ufl.replace(expr, self.ctx.linearisation_point)
