@@ -42,12 +42,14 @@ def test_hopper_outline_against_its_exact_measures():
     assert shape.width_at(0.18) == pytest.approx(0.12, rel=1e-12)
 
 
-def test_mesh_command_on_the_hopper(tmp_path):
+@pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
+def test_mesh_command_on_the_hopper(tmp_path, ranks):
     """`granflow mesh` meshes the file (its arc, not the sampled polygon) with the case's sizes: tags wall,
-    outlet and top; area within the P1 chords' loss of the exact one; well-shaped triangles."""
+    outlet and top; area within the P1 chords' loss of the exact one; well-shaped triangles; the same
+    under mpirun -n 2."""
     out = tmp_path / "mesh"
     proc = run_cli(["mesh", CASES / "eccentric_hopper.yaml", "--out", out, "--set", "scene.mesh.size=0.008",
-                    "--set", "scene.mesh.outlet_size=0.004"], cwd=tmp_path)
+                    "--set", "scene.mesh.outlet_size=0.004"], cwd=tmp_path, ranks=ranks)
     report = json.loads(proc.stdout[proc.stdout.index("{"):])
     exact = shoelace(POLYGON) + segment_area(R, math.pi / 2)
     # the chords of the arc are at most ~1.5 bulk sizes long
@@ -55,6 +57,7 @@ def test_mesh_command_on_the_hopper(tmp_path):
     assert set(report["mesh"]["boundary_lengths"]) == {"wall", "outlet", "top"}
     assert report["mesh"]["boundary_lengths"]["outlet"] == pytest.approx(0.015, rel=1e-9)
     assert report["mesh"]["min_angle_deg"] > 25.0
+    assert report["ranks"] == ranks
 
 
 GOOD = """Point(1) = {0, 0, 0}; Point(2) = {0.02, 0, 0}; Point(3) = {0.05, 0.05, 0}; Point(4) = {0.05, 0.15, 0};
