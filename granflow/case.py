@@ -374,7 +374,7 @@ def _cross_checks(case: Case, source: str) -> None:
         if rh[key] is None:
             rh[key] = value
     if rh.interface_pressure_band is None:
-        rh["interface_pressure_band"] = 0.0 if (rh.law == "mu_I" and case.is_silo) else 2.0
+        rh["interface_pressure_band"] = 2.0 if case.is_tumbler else 0.0
     if rh.law != "artoni_theta" and not rh.mu_s < rh.mu_2:
         fail("physics.rheology.mu_2", f"must exceed physics.rheology.mu_s ({rh.mu_s:g}): mu(I) rises from mu_s to mu_2")
     if rh.law == "mu_I" and rh.regularisation == "barker_gray":

@@ -272,18 +272,20 @@ RHEOLOGY: Dict[str, Param] = {
                                 "the residual at its round-off floor (the static bed's stress ratio, eta_max "
                                 "|gamma_dot|/p, is round-off at the 1e-3 level there) and dt fell to dt_min; at 1e-2 "
                                 "2 s ran in 97 steps"),
-    "interface_pressure_band": F(None, "-", "mu_I and nonlocal_fluidity: inside the diffuse interface the pressure "
-                                 "floor p_s grows by rho_g |g| (this x eps_phi) (1 - phi_s(phi)), the weight of the "
-                                 "band, whose pressure the mesh does not resolve; 0 = the bulk floor everywhere; "
-                                 "null = 2, except 0 for mu_I in silos", ge=0, optional=True,
+    "interface_pressure_band": F(None, "-", "mu_I and nonlocal_fluidity: where the diffuse interface's band b eps_phi "
+                                 "(b this) is thicker than a grain, the pressure floor p_s in it grows to the band's "
+                                 "weight, by rho_g |g| (b eps_phi - d) (1 - phi_s(phi)): the mesh does not resolve "
+                                 "the band's pressure; 0 = the grain layer's floor everywhere; null = 2 in tumblers, "
+                                 "0 in silos", ge=0, optional=True,
                                  source="measured, mu_I from rest: thesis drum (6 mm) with 0, the band's fringe, a "
                                         "Coulomb material at p+ ~ p_s/2 a little heavier than air, flowed at ~g (0.3 "
                                         "m/s at 0.04 s; the closed drum's surface tilts against the rotating "
                                         "gravity) and the step failed at 0.085 s; 1 (44 Pa) still ran away, 2 (88 Pa) "
-                                        "held; mu_I, funnel silo's first second: 40 steps with 0, 141 (6 rejected) with 1, "
-                                        "661 (90) with 2 (Newton 2-cycles at the wall's contact line); "
-                                        "nonlocal_fluidity in silos: with 2 the 16 mm free orifice runs (fails "
-                                        "with 0), funnel silo 43 steps (1 rejected) against 66 (2)"),
+                                        "held (as the grain-thick excess, 75 Pa: thesis drum and SDC 1 s with both "
+                                        "laws); the DEM drum's band is a grain thick, no change there (the full "
+                                        "band's weight had made its surface 33 % slower); silos: mu_I on the funnel "
+                                        "silo's first second took 40 steps with 0, 661 (90 rejected) with 2 (Newton "
+                                        "2-cycles at the wall's contact line)"),
     "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
                               source="Barker & Gray (2017)"),
     "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "

@@ -42,10 +42,11 @@ class Mixture:
         else:
             self.theta = c(rh.theta_initial)
         p_s = self.p_floor
-        if "phi" in now and rh.law != "artoni_theta" and rh.interface_pressure_band > 0:
-            # The band's pressure is unresolved below its weight: there the floor rises to it.
-            band = rh.interface_pressure_band * case.physics.interface_params.thickness
-            p_s = p_s + c(mat.density * case.physics.gravity * band) * (1 - self.phi)
+        band = rh.interface_pressure_band * case.physics.interface_params.thickness
+        if "phi" in now and rh.law != "artoni_theta" and band > mat.diameter:
+            # The band's pressure is unresolved below its weight: where the band is thicker than a grain
+            # the floor rises to the band's weight.
+            p_s = p_s + c(mat.density * case.physics.gravity * (band - mat.diameter)) * (1 - self.phi)
         self.p_plus = rheology.positive_part(now["p"], p_s) if "p" in now else None
         self.particle_density = c(mat.density / mat.solid_fraction)
         if rh.law in ("mu_I", "nonlocal_fluidity") and self.p_plus is None:
