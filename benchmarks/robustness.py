@@ -28,6 +28,8 @@ def covered(folder: Path, window: float) -> bool:
     if not summary.is_file():
         return False
     s = json.loads(summary.read_text())
+    if s["status"] not in ("completed", "failed"):       # interrupted: not a result
+        return False
     return s["end_time"] == window or (s["status"] == "failed" and s["time"] < window)
 
 
