@@ -52,7 +52,7 @@ physics:
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
     yield_smoothing: 0.01
-    interface_pressure_band: 2.0
+    interface_pressure_band: 0.0
     regularisation_alpha: 1.9
     eta_max: 10000.0
     eta_min: 0.03
@@ -138,6 +138,7 @@ solver:
   fines_volume_bound: 0.5
   predictor: true
   min_iterations: 1
+  viscosity_derivative: 1.0
   max_iterations: 25
   atol: 1.0e-06
   rtol: 1.0e-06
