@@ -4,8 +4,8 @@ with mu = eta_g |gamma_dot| / p+ the local stress ratio, b = (mu_2 - mu_s)/I_0 (
 I = 0, so the local limit g = g_loc is the linearised mu(I) law), and eta_g = p+/g (closures.fluidity). The
 cooperativity length xi = A d/sqrt(|mu - mu_s|) spreads flow into regions below yield (creep, wall-
 distance effects). Solved as a steady constraint inside each step (quasi-static g), with zero flux at
-every boundary (natural). |mu - mu_s| and (.)+ are smoothed over physics.rheology.yield_smoothing. The reaction term carries the
-phase weight: in the air only the diffusion acts, so g there is the harmonic extension of the bed's and the
+every boundary (natural). |mu - mu_s| and (.)+ are smoothed over physics.rheology.yield_smoothing. The
+reaction term carries the phase weight: in the air only the diffusion acts, so g there is the harmonic extension of the bed's and the
 free surface is close to the papers' zero-flux surface (measured on the 4 mm DEM drum: the same
 measures as with the reaction everywhere, in 44 s instead of 72 s, 3 rejected steps instead of 10)."""
 from __future__ import annotations
@@ -23,6 +23,7 @@ def residual(ctx, mix):
     g_loc = closure.local_fluidity(mu, mix.p_plus, mix.diameter, mix.particle_density, rh, ctx.const)
     w = ctx.ops.weight
     F = ((A * mix.diameter) ** 2 * ufl.dot(ufl.grad(g), ufl.grad(s))
-         + mix.phi * closure.smooth_abs(mu - ctx.const(rh.mu_s), ctx.const(rh.yield_smoothing)) * (g - g_loc) * s) * w * ctx.dx             # (F1)
+         + mix.phi * closure.smooth_abs(mu - ctx.const(rh.mu_s), ctx.const(rh.yield_smoothing))
+         * (g - g_loc) * s) * w * ctx.dx                                                              # (F1)
     sc = ctx.scales
     return (1.0 / (ctx.case.physics.rheology.mu_s * sc.velocity / sc.length)) * F
