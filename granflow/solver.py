@@ -183,7 +183,7 @@ class NonlinearSolver:
         set_bc(b, self.bcs, x, -1.0)
 
     def _jacobian(self, snes, x, A, P):
-        self._update(x)
+        # SNES evaluates the residual at x first: w (and its iterate copy) already hold x
         A.zeroEntries()
         assemble_matrix(A, self.a, bcs=self.bcs)
         A.assemble()

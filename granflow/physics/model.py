@@ -120,6 +120,8 @@ class Model:
             self.time_hooks.append(lambda t: flow.set_outlet_velocity(
                 ctx.outlet_velocity, profile, min(1.0, t / ramp) if ramp > 0 else 1.0))
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
+        # only a damped viscosity derivative (Mixture.damped_derivative) puts the iterate's copy in the forms
+        self._iterate_used = any(c is self.w_iterate for c in ufl.algorithms.extract_coefficients(F))
         self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
                            for f, i in self.index.items()}
 
@@ -175,8 +177,10 @@ class Model:
         self.w.x.array[:] = self.w_n.x.array
 
     def at_iterate(self) -> None:
-        """Record the Newton iterate w (the solver calls this whenever it sets w): w_iterate = w."""
-        self.w_iterate.x.array[:] = self.w.x.array
+        """Record the Newton iterate w (the solver calls this whenever it sets w): w_iterate = w, where the
+        forms use it."""
+        if self._iterate_used:
+            self.w_iterate.x.array[:] = self.w.x.array
 
     def set_time(self, t: float) -> None:
         """Time-dependent data at the new time level t: rotating gravity (eq. 3.8-3.9)."""
