@@ -152,58 +152,62 @@ MMS_RHEOLOGY = {"eta_max": 1e12, "eta_min": 0.0, "theta_min": 0.05, "pressure_fl
 U0, P0, T0 = 0.1, 10.0, 1.0
 
 
-def mms_fields(x):
+def mms_fields(x, slip=False):
+    """u, p, theta. Without slip u vanishes on the whole boundary; with slip u = curl psi of
+    psi = sin(pi x) sin(pi y): u.n = 0 but u_t != 0 on every side, so the Navier slip term carries load."""
     pi = math.pi
-    u = U0 * ufl.as_vector([pi * ufl.sin(pi * x[0]) ** 2 * ufl.sin(2 * pi * x[1]),
-                            -pi * ufl.sin(2 * pi * x[0]) * ufl.sin(pi * x[1]) ** 2])
+    if slip:
+        u = U0 * ufl.as_vector([ufl.sin(pi * x[0]) * ufl.cos(pi * x[1]), -ufl.cos(pi * x[0]) * ufl.sin(pi * x[1])])
+    else:
+        u = U0 * ufl.as_vector([pi * ufl.sin(pi * x[0]) ** 2 * ufl.sin(2 * pi * x[1]),
+                                -pi * ufl.sin(2 * pi * x[0]) * ufl.sin(pi * x[1]) ** 2])
     p = P0 * (1 + 0.5 * ufl.cos(pi * x[0]) * ufl.sin(pi * x[1]))
     theta = T0 * (1 + 0.3 * ufl.cos(pi * x[0]) * ufl.cos(pi * x[1]))
     return u, p, theta
 
 
-def mms_sources(ctx):
-    """Strong residuals of M2 and T1 at the exact fields, and the boundary terms the weak form drops."""
-    mix, case = ctx.mixture_for_sources, ctx.case
+def mms_sources(ctx, slip):
+    """Strong residuals of M2 and T1 at the exact fields, and the boundary terms the weak form drops:
+    the tangential traction the Navier slip condition replaces, t_t + (eta/lambda) u_t (zero for the exact
+    solution of a slip problem; here the source supplies it). Every closure is written here from
+    docs/model.md, not taken from the code: eta = eta0 rho d^2 exp(theta*/theta) (R1, its eta_max cap at
+    1e12 is 1e-12 of it), p+ = (p + sqrt(p^2 + p_s^2))/2, |gamma_dot| = sqrt(2 D:D + gamma_dot_0^2),
+    k = k0 rho d^2, lambda = slip_ratio d."""
+    mat, rh = MMS_MATERIAL, MMS_RHEOLOGY
     x = ctx.ops.x
-    u, p, theta = mms_fields(x)
-    mat = case.material
-    rho = mix.rho_g
-    eta = rheology.granular_viscosity(theta, mix.diameter, mix.rho_g, mix.eta0, mix.theta_star,
-                                      mix.eta_max, mix.theta_min, mix.eta_min)
+    u, p, theta = mms_fields(x, slip)
+    rho, d = mat["density"], mat["diameter"]
+    eta = mat["eta0"] * rho * d ** 2 * ufl.exp(mat["theta_star"] / theta)
     D = ufl.sym(ufl.grad(u))
     sigma = -p * ufl.Identity(2) + 2 * eta * D
-    shear = rheology.shear_rate(D, mix.shear_floor)
-    p_plus = rheology.positive_part(p, mix.p_floor)
-    k = mix.conductivity
-    R_m = rho * ufl.grad(u) * u - ufl.div(sigma) - (rho - mix.rho_a) * ctx.gravity
-    capacity = MMS_RHEOLOGY["theta_inertia"] * 1.5 * rho
+    shear = ufl.sqrt(2 * ufl.inner(D, D) + rh["shear_rate_floor"] ** 2)
+    p_plus = 0.5 * (p + ufl.sqrt(p * p + rh["pressure_floor"] ** 2))
+    k = mat["k0"] * rho * d ** 2
+    R_m = rho * ufl.grad(u) * u - ufl.div(sigma) - (rho - mat["air_density"]) * ctx.gravity
+    capacity = rh["theta_inertia"] * 1.5 * rho
     R_t = (capacity * ufl.dot(u, ufl.grad(theta)) - ufl.div(k * ufl.grad(theta))
-           - 2 * eta * ufl.inner(D, D) + mix.mu * p_plus * shear)
+           - 2 * eta * ufl.inner(D, D) + mat["friction"] * p_plus * shear)
     n = ufl.FacetNormal(ctx.mesh)
     traction = ufl.dot(sigma, n)
     t_tan = traction - ufl.dot(traction, n) * n
+    u_tan = u - ufl.dot(u, n) * n
+    wall_load = t_tan + eta / (mat["slip_ratio"] * d) * u_tan
     v, s = ctx.tests["u"], ctx.tests["theta"]
     sc = ctx.scales
-    F_m = -ufl.dot(R_m, v) * ctx.dx - ufl.dot(t_tan, v) * ctx.ds("wall")
+    F_m = -ufl.dot(R_m, v) * ctx.dx - ufl.dot(wall_load, v) * ctx.ds("wall")
     F_t = -R_t * s * ctx.dx - k * ufl.dot(ufl.grad(theta), n) * s * ctx.ds("wall")
     return (1.0 / (sc.density * sc.gravity)) * F_m \
-        + (1.0 / (mat.friction * sc.density * sc.gravity * sc.velocity)) * F_t
+        + (1.0 / (mat["friction"] * sc.density * sc.gravity * sc.velocity)) * F_t
 
 
-def solve_mms(n):
+def solve_mms(n, slip):
     case = tumbler_case(physics={"interface": False, "gravity": 0.1, "rheology": MMS_RHEOLOGY},
                         operation={"rotation_speed": 0.0}, material=MMS_MATERIAL,
                         solver={"quadrature_degree": 6})
     scene = rectangle_scene(n, n, diagonal="right")     # no symmetry: no superconvergence of p
-
-    def extra(ctx):
-        from granflow.physics.mixture import Mixture
-        ctx.mixture_for_sources = Mixture(ctx)
-        return mms_sources(ctx)
-
-    model = Model(case, scene, extra=extra)
+    model = Model(case, scene, extra=lambda ctx: mms_sources(ctx, slip))
     x = ufl.SpatialCoordinate(scene.mesh)
-    u_e, p_e, t_e = mms_fields(x)
+    u_e, p_e, t_e = mms_fields(x, slip)
     for name, e in (("u", u_e), ("p", p_e), ("theta", t_e)):
         V = model.space(name)
         f = fem.Function(V)
@@ -218,9 +222,10 @@ def solve_mms(n):
             "theta": l2_norm(mesh, theta - t_e) / l2_norm(mesh, t_e)}
 
 
-def test_manufactured_flow_temperature():
+@pytest.mark.parametrize("slip", [False, True], ids=["no-slip field", "slip field"])
+def test_manufactured_flow_temperature(slip):
     meshes = [8, 16, 32, 64]
-    errors = [solve_mms(n) for n in meshes]
+    errors = [solve_mms(n, slip) for n in meshes]
     # P2 velocity alone would give order 3, but eta depends on the P1 temperature, whose O(h^2) error
     # perturbs the stress at O(h^2): the coupled system's velocity converges at order 2 in L2.
     theory = {"u": 2.0, "p": 2.0, "theta": 2.0}
@@ -228,8 +233,8 @@ def test_manufactured_flow_temperature():
     for field, order in theory.items():
         e = [row[field] for row in errors]
         observed[field] = [math.log(e[i] / e[i + 1]) / math.log(2) for i in range(len(e) - 1)]
-        print(f"MMS {field}: L2 errors {['%.3e' % v for v in e]}, observed orders "
-              f"{['%.2f' % o for o in observed[field]]} (theory {order})")
+        print(f"MMS ({'slip' if slip else 'no slip'}) {field}: L2 errors {['%.3e' % v for v in e]}, observed "
+              f"orders {['%.2f' % o for o in observed[field]]} (theory {order})")
     for field, order in theory.items():
         assert abs(observed[field][-1] - order) < 0.3, (field, observed[field])
 
