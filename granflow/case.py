@@ -374,7 +374,8 @@ def _cross_checks(case: Case, source: str) -> None:
         if rh[key] is None:
             rh[key] = value
     if rh.interface_pressure_band is None:
-        rh["interface_pressure_band"] = 2.0 if case.is_tumbler else 0.0
+        # mu_I in silos: the band floor made Newton 2-cycle at the wall's contact line (schema source)
+        rh["interface_pressure_band"] = 2.0 if case.is_tumbler or rh.law == "nonlocal_fluidity" else 0.0
     if rh.law != "artoni_theta" and not rh.mu_s < rh.mu_2:
         fail("physics.rheology.mu_2", f"must exceed physics.rheology.mu_s ({rh.mu_s:g}): mu(I) rises from mu_s to mu_2")
     if rh.law == "mu_I" and rh.regularisation == "barker_gray":

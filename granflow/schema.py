@@ -276,7 +276,7 @@ RHEOLOGY: Dict[str, Param] = {
                                  "(b this) is thicker than a grain, the pressure floor p_s in it grows to the band's "
                                  "weight, by rho_g |g| (b eps_phi - d) (1 - phi_s(phi)): the mesh does not resolve "
                                  "the band's pressure; 0 = the grain layer's floor everywhere; null = 2 in tumblers, "
-                                 "0 in silos", ge=0, optional=True,
+                                 "in silos 2 for nonlocal_fluidity and 0 for mu_I", ge=0, optional=True,
                                  source="measured, mu_I from rest: thesis drum (6 mm) with 0, the band's fringe, a "
                                         "Coulomb material at p+ ~ p_s/2 a little heavier than air, flowed at ~g (0.3 "
                                         "m/s at 0.04 s; the closed drum's surface tilts against the rotating "
@@ -285,7 +285,9 @@ RHEOLOGY: Dict[str, Param] = {
                                         "laws); the DEM drum's band is a grain thick, no change there (the full "
                                         "band's weight had made its surface 33 % slower); silos: mu_I on the funnel "
                                         "silo's first second took 40 steps with 0, 661 (90 rejected) with 2 (Newton "
-                                        "2-cycles at the wall's contact line)"),
+                                        "2-cycles at the wall's contact line); nonlocal_fluidity: the tall mass-flow "
+                                        "silo failed at 0.011 s with 0 (its free surface's fluidity) and ran 1 s in 40 "
+                                        "steps with 2"),
     "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
                               source="Barker & Gray (2017)"),
     "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "

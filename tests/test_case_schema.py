@@ -47,6 +47,17 @@ def test_law_defaults():
     assert given.physics.rheology.eta_max == 3e4
 
 
+@pytest.mark.parametrize("case_file,law,band", [("drum.yaml", "mu_I", 2.0), ("drum.yaml", "nonlocal_fluidity", 2.0),
+                                                ("silo_funnel.yaml", "mu_I", 0.0),
+                                                ("silo_funnel.yaml", "nonlocal_fluidity", 2.0)])
+def test_interface_pressure_band_default(case_file, law, band):
+    """null resolves by scene and law (docs/model.md, R2: mu_I 2-cycled in silos with the band floor,
+    nonlocal_fluidity failed there without it); a value given is kept."""
+    assert load_case(CASES / case_file, [f"physics.rheology.law={law}"]).physics.rheology.interface_pressure_band == band
+    given = load_case(CASES / case_file, [f"physics.rheology.law={law}", "physics.rheology.interface_pressure_band=1"])
+    assert given.physics.rheology.interface_pressure_band == 1.0
+
+
 def test_override_sets_nested_value():
     case = load_case(CASES / "drum.yaml", ["scene.mesh.size=0.01", "operation.rotation_speed=1.2",
                                            "output.directory=/tmp/x"])

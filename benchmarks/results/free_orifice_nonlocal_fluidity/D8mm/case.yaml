@@ -52,7 +52,7 @@ physics:
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
     yield_smoothing: 0.01
-    interface_pressure_band: 0.0
+    interface_pressure_band: 2.0
     regularisation_alpha: 1.9
     eta_max: 10000.0
     eta_min: 0.03
