@@ -98,6 +98,9 @@ class ShearColumn:
             self.model.assign("fines", lambda x: np.full(x.shape[1], omega0), state)
         self.case, self.run_dir, self.omega0, self.t_end = case, Path(run_dir), omega0, t_end
         self.mass0 = self.model.integral(self.model.ctx.now["fines"])
+        # the fines volume of every accepted state (the hooks run before each step from the last one)
+        self.masses = []
+        self.model.time_hooks.append(lambda t: self.masses.append(self.model.integral(self.model.ctx.prev["fines"])))
 
     def run(self) -> int:
         from .simulation import Run
@@ -108,7 +111,10 @@ class ShearColumn:
         return self.model.extract("fines", self.model.w_n)
 
     def fines_mass_error(self) -> float:
-        return abs(self.model.integral(self.model.ctx.now["fines"]) - self.mass0) / self.mass0
+        """The largest relative departure of the fines volume from its initial value, over every accepted
+        state of the run (the last one included)."""
+        masses = self.masses + [self.model.integral(self.model.ctx.prev["fines"])]
+        return max(abs(m - self.mass0) for m in masses) / self.mass0
 
     def two_shock_l1(self) -> float:
         """L1 error (per unit width) against the two-shock solution at t_end."""

@@ -2,6 +2,7 @@
 
 Disk R = 0.15 at (0.5, 0.75) in the unit square. Errors: the area inside phi = 1/2 (exact for the P1
 field) against pi R^2, and the shape error int |H(phi - 1/2) - H_exact| dx (L1), on three meshes."""
+import csv
 import math
 
 import numpy as np
@@ -57,9 +58,13 @@ def solve_disk(n, velocity, t_end, reverse_at=None, tmp_path=None):
         return MPI.COMM_WORLD.allreduce(fem.assemble_scalar(fem.form(e * dxq)), op=MPI.SUM)
 
     area = enclosed_area(phi)
+    # int phi of every accepted state (steps.csv's granular_volume) and of the last one
+    mass0 = run_mass0(model, disk)
+    with open(tmp_path / f"run{n}" / "steps.csv") as f:
+        masses = [float(row["granular_volume"]) for row in csv.DictReader(f)] + [integral(phi)]
     return {"n": n, "area_error": abs(area - math.pi * R ** 2) / (math.pi * R ** 2),
             "shape_error": integral(abs(inside - exact)),
-            "mass_error": abs(integral(phi) - run_mass0(model, disk)) / integral(exact)}
+            "mass_error": max(abs(m - mass0) for m in masses) / integral(exact), "steps": len(masses) - 1}
 
 
 def enclosed_area(phi):
@@ -94,26 +99,42 @@ def vortex(x):
 def _report(name, rows):
     for r in rows:
         print(f"{name} n={r['n']:4d} area error {r['area_error']:.3e} shape L1 {r['shape_error']:.3e} "
-              f"mass {r['mass_error']:.1e}")
+              f"mass (worst of {r['steps']} steps) {r['mass_error']:.1e}")
+    orders = shape_orders(rows)
+    print(f"{name} shape L1 orders {['%.2f' % o for o in orders]}")
+    return orders
+
+
+def shape_orders(rows):
+    return [math.log(rows[i]["shape_error"] / rows[i + 1]["shape_error"]) / math.log(2) for i in range(len(rows) - 1)]
+
+
+# The shape error's order: the interface is eps = h/2 wide and its contour is placed to within a fraction of
+# that width, so first order is what the method promises (second order where the profile is resolved,
+# which eps ~ h does not give); asserted: at least 1 on the finest pair.
+SHAPE_ORDER = 1.0
+# The area target (0.5 %), asserted on the finest mesh, 96 cells across (docs/validation.md gives every mesh's
+# error: the vortex's middle mesh misses it)
+AREA_TARGET = 5e-3
 
 
 @pytest.mark.parametrize("meshes", [(24, 48, 96)])
 def test_rigid_rotation(tmp_path, meshes):
     rows = [solve_disk(n, rotation, t_end=2 * math.pi / OMEGA, tmp_path=tmp_path) for n in meshes]
-    _report("rotation", rows)
-    assert rows[0]["shape_error"] > rows[1]["shape_error"] > rows[2]["shape_error"]
+    orders = _report("rotation", rows)
+    assert orders[-1] >= SHAPE_ORDER, orders
     assert rows[0]["area_error"] > rows[2]["area_error"]
-    assert rows[1]["area_error"] < 1e-2     # measured 0.497 % (issue 3 asks 0.5 %)
+    assert rows[-1]["area_error"] < AREA_TARGET
     assert all(r["mass_error"] < 1e-9 for r in rows)
 
 
 @pytest.mark.parametrize("meshes", [(24, 48, 96)])
 def test_reversed_vortex(tmp_path, meshes):
     rows = [solve_disk(n, vortex, t_end=2.0, reverse_at=1.0, tmp_path=tmp_path) for n in meshes]
-    _report("vortex", rows)
-    assert rows[0]["shape_error"] > rows[1]["shape_error"] > rows[2]["shape_error"]
+    orders = _report("vortex", rows)
+    assert orders[-1] >= SHAPE_ORDER, orders
     assert rows[0]["area_error"] > rows[2]["area_error"]
-    assert rows[1]["area_error"] < 1e-2     # measured 0.93 % (0.5 % asked: O(eps^2 kappa), README limits)
+    assert rows[-1]["area_error"] < AREA_TARGET
     assert all(r["mass_error"] < 1e-9 for r in rows)
 
 

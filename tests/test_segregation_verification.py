@@ -30,6 +30,9 @@ def test_two_shocks(tmp_path):
               f"overshoot {r['over']:.1e} undershoot {r['under']:.1e}")
     orders = [math.log(rows[i]["l1"] / rows[i + 1]["l1"]) / math.log(2) for i in range(len(rows) - 1)]
     print("two shocks observed L1 orders", ["%.2f" % o for o in orders])
+    # D = S h: each shock is a viscous shock of width ~ D/S = h, so the L1 error is O(h), order 1 (approached
+    # from below while the shocks' widths are not yet small against their separation)
+    assert abs(orders[-1] - 1.0) < 0.2, orders
     assert all(rows[i]["l1"] > rows[i + 1]["l1"] for i in range(len(rows) - 1))
     assert all(r["mass"] < 1e-10 for r in rows)
     assert rows[-1]["over"] < 1e-3 and rows[-1]["under"] < 1e-3
