@@ -15,6 +15,7 @@ scene:
     outlet_size: 0.001
     surface_size: null
     transition: 0.02
+    max_cells: 300000
 material:
   density: 1413.0
   diameter: 0.0018
@@ -50,6 +51,8 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    yield_smoothing: 0.01
+    interface_pressure_band: 2.0
     regularisation_alpha: 1.9
     eta_max: 10000.0
     eta_min: 0.03
@@ -60,13 +63,14 @@ physics:
     theta_initial: 1.2
     theta_inertia: 1.0
   interface_params:
-    thickness: null
+    thickness: 0.0015
     reinit_speed: null
     normal_regularisation: 0.001
     escape_speed: null
   segregation_params:
     omega0: 0.2
     diffusivity: 0.0
+    shear_diffusion: 0.0
     upwind_factor: 0.5
     crosswind_factor: 0.1
     phase_floor: 0.05
@@ -81,6 +85,7 @@ physics:
       m: 3.0
       void_fraction: 0.4
       A_b: -8.0
+      C_S: 0.26
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
@@ -118,6 +123,7 @@ output:
   - mean_diameter
   checkpoint_steps: 50
   checkpoint_minutes: 10.0
+  samples_mode: equal_mass
   samples: 18
   sample_volume: 5.5e-05
   data: null
@@ -135,6 +141,7 @@ solver:
   fines_volume_bound: 0.5
   predictor: true
   min_iterations: 1
+  viscosity_derivative: 1.0
   max_iterations: 25
   atol: 1.0e-06
   rtol: 1.0e-06
