@@ -99,6 +99,14 @@ class Case(Section):
         return self.equipment == "silo"
 
     @property
+    def bed_omega(self) -> float:
+        """The mean fines fraction of the bed: the feed's after a fill stage, else the initial omega0 (the
+        reference of the samples' normalised fractions, variance and mixing index)."""
+        if "fill" in self.operation.stages:
+            return self.operation.fill_omega
+        return self.physics.segregation_params.omega0
+
+    @property
     def run_dir(self) -> Path:
         return Path(self.output.directory or Path("runs") / self.name)
 
@@ -308,6 +316,42 @@ def _check_range(source: str, path: str, value: Any, p: Param) -> None:
 # --------------------------------------------------------------------------------------------------
 # Checks across keys
 # --------------------------------------------------------------------------------------------------
+def _check_stages(case: Case, fail) -> None:
+    """operation.stages: each at most once, in the order fill, rest, discharge, silos only; a fill stage
+    needs its feed (fill_rate, fill_width) inside the silo, and nothing of a fill is given without one."""
+    op, sc = case.operation, case.scene
+    g = sc.geometry
+    stages, order = op.stages, schema.OPERATION["stages"].choices
+    if not stages or len(set(stages)) != len(stages) or [s for s in order if s in stages] != stages:
+        fail("operation.stages", f"got {stages!r}: one or more of {', '.join(order)}, each once and in that order")
+    if stages != ["discharge"] and not case.is_silo:
+        fail("operation.stages", "stages are a silo's (fill, rest, discharge); a tumbler turns from the start: "
+             "remove operation.stages")
+    if "fill" not in stages:
+        for key in ("fill_rate", "fill_width"):
+            if op[key] is not None:
+                fail(f"operation.{key}", "belongs to a fill stage: add 'fill' to operation.stages, or remove it")
+        return
+    if sc.family == "gmsh":
+        fail("operation.stages", "a fill stage is built for the silo families (silo, tall_silo) so far; a user "
+             "geometry starts filled")
+    for key, what in (("fill_rate", "the granular volume fed per second, a number > 0 (m^3/s)"),
+                      ("fill_width", "the width (planar) or diameter (axisymmetric) of the feed, a number > 0 (m)")):
+        if op[key] is None:
+            fail(f"operation.{key}", f"required with a fill stage: {what}")
+    radius = 0.5 * g.diameter
+    if sc.axisymmetric:
+        if op.fill_centre != 0.0:
+            fail("operation.fill_centre", "an axisymmetric silo's feed is on the axis: must be 0")
+        if 0.5 * op.fill_width >= radius:
+            fail("operation.fill_width", f"must be smaller than the diameter ({g.diameter:g} m)")
+    elif abs(op.fill_centre) + 0.5 * op.fill_width >= radius:
+        fail("operation.fill_width", f"the feed [{op.fill_centre - 0.5 * op.fill_width:g}, "
+             f"{op.fill_centre + 0.5 * op.fill_width:g}] m must lie inside the silo, |x| < {radius:g} m")
+    if op.fill_omega is None:
+        op["fill_omega"] = case.physics.segregation_params.omega0
+
+
 def _cross_checks(case: Case, source: str) -> None:
     def fail(path: str, message: str):
         raise CaseError(source, path, message)
@@ -348,6 +392,7 @@ def _cross_checks(case: Case, source: str) -> None:
         if case.operation.outlet_rate is None:
             case.operation["outlet_rate"] = schema.DEFAULT_OUTLET_RATE[sc.regime]
 
+    _check_stages(case, fail)
     if mat.fine_diameter is not None and mat.coarse_diameter is not None \
             and mat.fine_diameter >= mat.coarse_diameter:
         fail("material.fine_diameter", f"d_f = {mat.fine_diameter:g} m must be smaller than "

@@ -172,6 +172,9 @@ def _run(case, args) -> int:
             if case.is_silo and (run_dir / "outlet.csv").is_file():
                 from .postprocess.silo import outlet_plot
                 outlet_plot(run_dir, case.output.data)
+            if case.is_silo and "fill" in case.operation.stages and (run_dir / "fields.h5").is_file():
+                from .postprocess.heap import heap_report
+                heap_report(run_dir, case)
     except CheckpointError as exc:
         print(f"granflow: error: cannot resume: {exc}", file=sys.stderr)
         return 2

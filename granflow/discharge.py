@@ -13,7 +13,7 @@ import ufl
 
 from .output.outlet_log import OutletLog
 from .output.samples import sample_statistics
-from .physics.outlet import discharge_rate, outlet_area, planar_depth
+from .physics.outlet import discharge_rate, outlet_area
 
 STAGNANT_MARKS = (0.1, 0.3, 0.6)      # fractions discharged at which the stagnant fraction is measured
 STAGNANT_SPEED = 0.01                 # "stagnant": slower than 1 % of the mean outlet speed
@@ -22,16 +22,21 @@ FUNNEL_STAGNANT = 0.1                 # funnel flow: more than this stagnant at 
 
 class Discharge:
     def __init__(self, run, volume0: float, fines0: Optional[float], state: Optional[Dict[str, object]], t: float):
-        case, scene = run.case, run.scene
+        """volume0, fines0: the granular and fines volumes (per depth) when the outlet opens, at time t (a
+        resumed run: its checkpoint's values)."""
+        case = run.case
         self.run, self.case = run, case
-        self.depth = 1.0 if scene.outline.axisymmetric else planar_depth(case)
-        self.volume0 = volume0
+        self.depth = run.depth
+        t_open = t
+        if state is not None and "discharge_start" in state:
+            volume0, fines0, t_open = state["discharge_start"]
+        self.volume0, self.fines0, self.t_open = volume0, fines0, t_open
         self.has_fines = fines0 is not None
         self.fines_inside0 = self.depth * fines0 if self.has_fines else None
-        self.reference_rate = discharge_rate(case, scene.outline)   # imposed, or Beverloo's
+        self.reference_rate = discharge_rate(case, run.scene.outline)   # imposed, or Beverloo's
         self.log = OutletLog(run.run_dir, run.comm.rank, case.material.density, self.depth * volume0,
                              case.output.samples_mode, case.output.sample_volume, case.output.samples,
-                             case.physics.segregation_params.omega0 if self.has_fines else None,
+                             case.bed_omega if self.has_fines else None,
                              resume_time=t if state is not None else None)
         self.stagnant: Dict[float, float] = {}
         if state is not None and "outlet" in state:
@@ -59,7 +64,7 @@ class Discharge:
         if f >= op.stop_fraction:
             self.stop = ("completed", "stop_fraction", f"discharged {f:.3f} of the initial granular volume "
                                                        f"(operation.stop_fraction = {op.stop_fraction:g})")
-        elif t > op.outlet_ramp and rate < op.stall_fraction * self.reference_rate:
+        elif t - self.t_open > op.outlet_ramp and rate < op.stall_fraction * self.reference_rate:
             free = op.outlet_mode == "free"
             self.stop = ("completed", "stalled",
                          f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow "
@@ -77,7 +82,8 @@ class Discharge:
         return m.integral(m.mixture.phi * slow) / m.integral(m.mixture.phi)
 
     def state(self) -> Dict[str, object]:
-        return {"outlet": self.log.state(), "stagnant": {f"{k:g}": v for k, v in self.stagnant.items()}}
+        return {"outlet": self.log.state(), "stagnant": {f"{k:g}": v for k, v in self.stagnant.items()},
+                "discharge_start": [self.volume0, self.fines0, self.t_open]}
 
     def summary(self, volume: float) -> Dict[str, object]:
         """The discharge's part of summary.json (closes the outlet log and writes samples.csv)."""

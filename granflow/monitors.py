@@ -27,16 +27,22 @@ class StepStatistics:
         self.run = run
         self.dts, self.iterations = [], []
         self.omega_seen, self.c_seen = [math.inf, -math.inf], [math.inf, -math.inf]
+        self.stage_steps: Dict[str, int] = {}            # accepted steps per stage (stages.py)
         if state is not None:
             rows = run.comm.bcast(steplog.kept if run.comm.rank == 0 else None, root=0)
             self.dts = [float(r["dt"]) for r in rows]
             self.iterations = [int(r["newton_iterations"]) for r in rows]
+            for r in rows:
+                if r.get("stage"):
+                    self.stage_steps[r["stage"]] = self.stage_steps.get(r["stage"], 0) + 1
             self.omega_seen = state.get("omega_seen", self.omega_seen)
             self.c_seen = state.get("c_seen", self.c_seen)
 
     def after_step(self, result: StepResult) -> None:
         self.dts.append(result.dt)
         self.iterations.append(result.iterations)
+        stage = self.run.model.schedule.stage_at(result.t)
+        self.stage_steps[stage] = self.stage_steps.get(stage, 0) + 1
         if "fines" in self.run.model.index:
             lo, hi = self.run.omega_range()
             self.omega_seen = [min(self.omega_seen[0], lo), max(self.omega_seen[1], hi)]
@@ -69,6 +75,7 @@ class StepRow:
         th = run.field_range("theta")
         self.steplog.add({"step": result.step, "t": result.t, "dt": result.dt,
                           "newton_iterations": result.iterations, "rejected_before": result.rejected,
+                          "stage": run.model.schedule.stage_at(result.t),
                           "max_speed": run.max_speed(), "theta_min": th[0], "theta_max": th[1],
                           "granular_volume": volume, "wall_time": wallclock.time() - run.wall0})
 

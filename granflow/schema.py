@@ -408,7 +408,22 @@ OPERATION: Dict[str, Param] = {
     "outlet_ramp": F(0.5, "s", "silos: the outlet speed rises linearly to its value over this time", ge=0,
                      source="measured: with 0.05 s the default funnel mesh stalled at the start (the outlet "
                             "drives a still rigid bed); 0.5 s is short against the discharge"),
-    "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the initial mass discharged", gt=0,
+    "stages": Param("list", ["discharge"], "-", "silos: the run's stages, in this order: fill (the silo starts "
+                    "empty; grains are fed at fill_rate onto the heap under the feed point, the outlet closed, until "
+                    "the fed volume equals the bed below scene.geometry.fill_level), rest (rest_time with the "
+                    "outlet closed and no feed), discharge (the outlet open); without fill the silo starts filled "
+                    "and well mixed", choices=("fill", "rest", "discharge")),
+    "fill_rate": F(None, "m^3/s", "fill stage: granular (bulk) volume fed per second (planar: for the "
+                   "planar_depth)", gt=0, optional=True),
+    "fill_width": F(None, "m", "fill stage: width (planar) or diameter (axisymmetric, on the axis) of the feed, "
+                    "a source of grains that sits on the heap under the feed point (the stream's fall through "
+                    "the air is not modelled)", gt=0, optional=True),
+    "fill_centre": F(0.0, "m", "fill stage, planar silos: x of the feed point (0 = above the outlet's centre)"),
+    "fill_omega": F(None, "-", "fill stage: fines fraction of the feed; null = physics.segregation_params.omega0",
+                    ge=0, le=1, optional=True),
+    "rest_time": F(1.0, "s", "rest stage: its duration (the heap comes to rest before the outlet opens)", gt=0),
+    "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the mass inside when the outlet opens "
+                       "discharged", gt=0,
                        le=1),
     "stall_fraction": F(0.02, "-", "silos: stop when, after the ramp, the granular outflow falls below this "
                         "fraction of the discharge rate (the imposed outlet then draws only air)", ge=0, lt=1,

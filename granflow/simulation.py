@@ -22,8 +22,10 @@ from .output import checkpoint
 from .output.fields import FieldWriter
 from .output.run_folder import clear_previous_outputs
 from .discharge import Discharge
+from .filling import Feed
 from .output.summary import StepLog, write_summary
 from .physics.model import Model
+from .physics.outlet import planar_depth
 from .physics.segregation import omega_expression
 from .solver import NonlinearSolver
 from .monitors import Checkpoints, FieldOutput, StepRow, StepStatistics, StopSignal, UnreadOptions
@@ -90,6 +92,12 @@ class Run:
         if text.strip():
             with open(self.run_dir / "run.log", "a") as f:
                 f.write(f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
+
+    @property
+    def depth(self) -> float:
+        """What the 2D integrals are multiplied by to be real volumes: 1 axisymmetric (they carry 2 pi r),
+        the planar depth otherwise (1 for a tumbler)."""
+        return 1.0 if self.scene.outline.axisymmetric else planar_depth(self.case)
 
     def fines_volume(self) -> float:
         """Fines volume int c dV (c = phi omega, the transported fines volume fraction)."""
@@ -185,7 +193,13 @@ class Run:
             self.log(f"resumed from {self.run_dir / 'checkpoint'} at t = {stepper.t:g} s, step {stepper.step}")
         elif resume:
             self.log(f"no checkpoint in {self.run_dir}: starting from t = 0")
-        discharge = Discharge(self, volume0, fines0, state, stepper.t) if case.is_silo and "phi" in m.index else None
+        schedule = m.schedule
+        silo = case.is_silo and "phi" in m.index
+        opens = schedule.start("discharge")
+        # the discharge starts its outlet log when the outlet opens (at t = 0 without fill and rest stages)
+        discharge = Discharge(self, volume0, fines0, state, stepper.t) \
+            if silo and (finished(stepper.t, opens) or state is not None and "discharge_start" in state) else None
+        feed = Feed(self, state, stepper.t) if silo and schedule.feeds else None
         writer = FieldWriter(self.run_dir / ("fields.xdmf" if state is None else f"fields_from_{stepper.step}.xdmf"),
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
         fields = FieldOutput(writer, case.output.interval, state)
@@ -198,8 +212,7 @@ class Run:
 
         def save_checkpoint():
             parts = [stepper.state(), fields.state(), statistics.state(), {"volume0": volume0}]
-            if discharge is not None:
-                parts.append(discharge.state())
+            parts += [monitor.state() for monitor in (discharge, feed) if monitor is not None]
             checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {k: v for p in parts for k, v in p.items()})
 
         signals = StopSignal(self.comm)
@@ -210,15 +223,26 @@ class Run:
             if state is None:
                 fields.write_initial()
             while not finished(stepper.t, t_end):
-                result = stepper.advance(t_end)
+                stage_end = schedule.next_end(stepper.t)
+                result = stepper.advance(min(t_end, stage_end))       # a step never crosses a stage's end
                 statistics.after_step(result)
                 options.after_step(result)
                 volume = self.granular_volume()
                 rows.after_step(result, volume)
+                if feed is not None:
+                    feed.after_step(result, volume)
                 for monitor in ending:
                     monitor.after_step(result, volume)
                 stop = next((monitor.stop for monitor in ending if monitor.stop), None)
-                fields.after_step(result, last=stop is not None or finished(result.t, t_end))
+                fields.after_step(result, last=stop is not None or finished(result.t, min(t_end, stage_end)))
+                if finished(result.t, stage_end):
+                    # a stage's end switches the feed or the outlet at once: the next step restarts as the
+                    # first one, BDF1 (BDF2 would carry the feed's last increment on, half a step's feed into
+                    # the rest) at dt_initial (an orifice that opens starts the bed from rest, as at t = 0)
+                    stepper.restart(case.time.dt_initial)
+                if discharge is None and silo and finished(result.t, opens):       # the outlet opens now
+                    discharge = Discharge(self, volume, self.fines_volume() if has_fines else None, None, result.t)
+                    ending.insert(0, discharge)
                 checkpoints.after_step(result)
                 self._progress(result.t, t_end, result.dt, result.iterations, result.step,
                                discharge.fraction_discharged if discharge is not None else None)
@@ -256,6 +280,11 @@ class Run:
             {"initial": volume0, "final": volume, "relative_error": (volume - volume0) / volume0},
             "air_viscosity": case.material.air_viscosity,
         }
+        if silo and schedule.names != ["discharge"]:
+            summary["stages"] = [dict(row, steps=statistics.stage_steps.get(row["name"], 0)) for row in schedule.rows()]
+            summary["stage"] = schedule.stage_at(t)
+        if feed is not None:
+            summary["fill"] = feed.summary()
         if discharge is not None:
             summary.update(discharge.summary(volume))
         if has_fines:
@@ -286,6 +315,8 @@ class Run:
         elapsed = now - self.wall0
         eta = elapsed / max(t, 1e-30) * (t_end - t)
         text = f"t = {t:9.4f} / {t_end:g} s  dt = {dt:8.2e} s  Newton {its:2d}  step {step:6d}"
+        if self.model.schedule.names not in (["discharge"], ["rotation"]):
+            text += f"  {self.model.schedule.stage_at(t):9s}"
         if discharged is not None:
             target = self.case.operation.stop_fraction
             if discharged > 0:

@@ -43,6 +43,11 @@ class TimeStepper:
         return {"t": self.t, "step": self.step, "history": self.history, "dt_prev": self.dt_prev,
                 "dt": self.controller.dt, "newton_total": self.newton_total, "rejected": self.rejected_total}
 
+    def restart(self, dt: float) -> None:
+        """The next step starts afresh: BDF1 from the last state, with a step no larger than dt."""
+        self.history = 0
+        self.controller.dt = min(self.controller.dt, dt)
+
     def advance(self, t_end: float) -> StepResult:
         """Solve the next step towards t_end, retrying smaller until it is accepted (StepFailure at dt_min)."""
         m, ctl = self.model, self.controller

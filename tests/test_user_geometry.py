@@ -82,7 +82,7 @@ def _case(tmp_path, geo, equipment="silo", extra=""):
     (GOOD + GROUPS.replace('"wall"', '"Wall"'), "silo", ["'Wall'", "allowed: wall, outlet, top, axis"]),
     (GOOD + 'Physical Curve("outlet") = {1}; Physical Curve("wall") = {2, 3, 5}; Physical Curve("top") = {4};',
      "silo", ["curve 6", "from (-0.05, 0.05) to (0, 0)", "no physical"]),
-    (GOOD + GROUPS.replace('"top"', '"inlet"'), "silo", ["'inlet'", "filling"]),
+    (GOOD + GROUPS.replace('"top"', '"inlet"'), "silo", ["'inlet'", "fill stage"]),
     (GOOD + GROUPS.replace('"top"', '"axis"'), "silo", ["'axis'", "axisymmetric"]),
     (GOOD + GROUPS.replace('("outlet") = {1}', '("outlet") = {2}').replace("{2, 3, 5, 6}", "{1, 3, 5, 6}"),
      "silo", ["outlet must be horizontal"]),

@@ -114,8 +114,9 @@ def _curve_names(model, equipment: str) -> Dict[int, str]:
     for dim, group in model.getPhysicalGroups(1):
         name = model.getPhysicalName(dim, group)
         if name == "inlet":
-            raise FileGeometryError("physical curve 'inlet': a feed inlet needs a filling stage, which granflow "
-                                    "does not have yet; name it wall or top")
+            raise FileGeometryError("physical curve 'inlet': granflow feeds a fill stage by a source on the heap "
+                                    "(operation.fill_width), not through a boundary, and user geometries start "
+                                    "filled; name it wall or top")
         if name not in ALLOWED[equipment]:
             shown = f"'{name}'" if name else f"number {group} (no name)"
             raise FileGeometryError(f"physical curve {shown} is not a boundary a {equipment} has; allowed: "

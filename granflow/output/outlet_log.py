@@ -10,6 +10,27 @@ from . import samples as outlet_samples
 from .table import RowLog, write_rows
 
 
+class BoundaryVolume:
+    """The volume that crossed a boundary (the outlet, the inlet), accumulated so that it closes the BDF
+    balance exactly: BDF2 conserves a0 dV_{n+1} - a2 dV_n = -dt R_{n+1}, so the increment is
+    d_{n+1} = (dt R_{n+1} + a2 d_n) / a0 (dt R on a BDF1 step); a0, a2: the step's BDF coefficients."""
+
+    def __init__(self):
+        self.total, self.last = 0.0, 0.0
+
+    def add(self, rate: float, dt: float, a0: float, a2: float) -> float:
+        d = (rate * dt + a2 * self.last) / a0
+        self.last = d
+        self.total += d
+        return d
+
+    def state(self):
+        return [self.total, self.last]
+
+    def restore(self, state) -> None:
+        self.total, self.last = state
+
+
 class OutletLog:
     COLUMNS = ["t", "dt", "granular_volume_rate", "granular_mass_rate", "fines_mass_rate", "cumulative_mass",
                "fraction_discharged", "outlet_fines_fraction", "granular_mass_inside", "fines_mass_inside"]
@@ -21,13 +42,19 @@ class OutletLog:
         self.rank, self.density, self.initial_volume = rank, density, initial_volume
         self.samples_mode, self.sample_volume, self.max_samples = samples_mode, sample_volume, samples
         self.omega0 = omega0
-        self.discharged_volume = 0.0
-        self.discharged_fines = 0.0
-        self._last_dv = self._last_df = 0.0
+        self.volume, self.fines = BoundaryVolume(), BoundaryVolume()
         self.curve: List[List[float]] = [[0.0, 0.0]]      # cumulative (volume, fines) after each step
         self.log = RowLog(Path(run_dir) / "outlet.csv", self.COLUMNS, rank,
                           None if resume_time is None else ("t", resume_time))
         self.samples_path = Path(run_dir) / "samples.csv"
+
+    @property
+    def discharged_volume(self) -> float:
+        return self.volume.total
+
+    @property
+    def discharged_fines(self) -> float:
+        return self.fines.total
 
     @property
     def fraction_discharged(self) -> float:
@@ -35,14 +62,9 @@ class OutletLog:
 
     def add(self, t: float, dt: float, volume_rate: float, fines_rate: float, volume_inside: float,
             fines_inside: float, a0: float = 1.0, a2: float = 0.0) -> None:
-        """Log an accepted step. a0, a2: the step's BDF coefficients. BDF2 conserves
-        a0 dV_{n+1} - a2 dV_n = -dt R_{n+1}, so the discharged increment that closes the balance exactly is
-        d_{n+1} = (dt R_{n+1} + a2 d_n) / a0 (dt R on a BDF1 step)."""
-        dv = (volume_rate * dt + a2 * self._last_dv) / a0
-        df = (fines_rate * dt + a2 * self._last_df) / a0 if fines_rate == fines_rate else float("nan")
-        self._last_dv, self._last_df = dv, df
-        self.discharged_volume += dv
-        self.discharged_fines += df
+        """Log an accepted step (a0, a2: its BDF coefficients, BoundaryVolume)."""
+        self.volume.add(volume_rate, dt, a0, a2)
+        self.fines.add(fines_rate, dt, a0, a2)
         self.curve.append([self.discharged_volume, self.discharged_fines])
         row = {"t": t, "dt": dt, "granular_volume_rate": volume_rate,
                "granular_mass_rate": self.density * volume_rate, "fines_mass_rate": self.density * fines_rate,
@@ -65,11 +87,12 @@ class OutletLog:
     def state(self) -> Dict[str, object]:
         """What a checkpoint needs to continue the log."""
         return {"discharged_volume": self.discharged_volume, "discharged_fines": self.discharged_fines,
-                "last_increments": [self._last_dv, self._last_df], "curve": self.curve}
+                "last_increments": [self.volume.last, self.fines.last], "curve": self.curve}
 
     def restore(self, state: Dict[str, object]) -> None:
-        self.discharged_volume, self.discharged_fines = state["discharged_volume"], state["discharged_fines"]
-        self._last_dv, self._last_df = state["last_increments"]
+        (dv, df), (v, f) = state["last_increments"], (state["discharged_volume"], state["discharged_fines"])
+        self.volume.restore([v, dv])
+        self.fines.restore([f, df])
         self.curve = [list(point) for point in state["curve"]]
 
     def close(self) -> List[Dict[str, object]]:

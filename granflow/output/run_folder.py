@@ -15,9 +15,9 @@ from pathlib import Path
 # What a run (and the reports after it) write into its folder.
 RUN_OUTPUTS = ("summary.json", "steps.csv", "run.log", "fields.xdmf", "fields.h5", "outlet.csv", "samples.csv",
                "report.json", "tumbler.csv", "profiles.csv", "axis_profiles.csv", "fields_lab.xdmf",
-               "fields_lab.h5")
+               "fields_lab.h5", "fill.csv", "heap.json")
 RUN_OUTPUT_PATTERNS = ("fields_from_*.xdmf", "fields_from_*.h5", "checkpoint")
-RUN_PLOTS = ("outlet.png", "tumbler.png", "profile_data.png", "active_depth.png", "profiles_*.png", "velocity_*.png")
+RUN_PLOTS = ("outlet.png", "heap.png", "tumbler.png", "profile_data.png", "active_depth.png", "profiles_*.png", "velocity_*.png")
 # A folder holds a run when one of these is there.
 RUN_MARKERS = ("summary.json", "run.log", "steps.csv", "checkpoint")
 LOCK_NAME = ".granflow.lock"

@@ -82,7 +82,7 @@ def sample_statistics(case, samples: Sequence[Dict[str, float]]) -> Dict[str, fl
     def particle(d):
         return rho_p * math.pi * d ** 3 / 6
 
-    omega0 = case.physics.segregation_params.omega0
+    omega0 = case.bed_omega
     fractions = [s["fines_fraction"] for s in samples]
     sample_mass = float(np.mean([s["mass"] for s in samples]))
     sigma_r = poole_random_deviation(omega0, sample_mass, particle(mat.fine_diameter), particle(mat.coarse_diameter))

@@ -11,7 +11,7 @@ from .table import RowLog
 class StepLog(RowLog):
     """steps.csv: one row per accepted step (resume_step: continue a resumed run's file from that step)."""
 
-    COLUMNS = ["step", "t", "dt", "newton_iterations", "rejected_before", "max_speed", "theta_min",
+    COLUMNS = ["step", "t", "dt", "newton_iterations", "rejected_before", "stage", "max_speed", "theta_min",
                "theta_max", "granular_volume", "wall_time"]
 
     def __init__(self, path: Path, rank: int, resume_step: Optional[int] = None):

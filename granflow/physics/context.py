@@ -66,6 +66,7 @@ class Context:
     h: object = None            # mesh size (cell diameter)
     h_min: float = 0.0          # smallest cell size (for eps_phi defaults and CFL)
     outlet_velocity: object = None   # silos: the plug-flow outlet velocity Function (set by set_time)
+    feed: object = None              # a fill stage's feed source (physics/feed.py)
     # {unknown state w: its copy at the current Newton iterate}: an expression with w replaced by the copy
     # has the same value but no derivative (Newton's Jacobian then skips it: Mixture's viscosity)
     linearisation_point: Dict[object, object] = field(default_factory=dict)

@@ -105,6 +105,21 @@ def dirichlet_conditions(ctx, W, flow_index: int):
     return bcs
 
 
+def stage_conditions(ctx, W, flow_index: int):
+    """The strong conditions a stage switches (stages.py): {"gate": u = 0 on a free orifice while it is
+    closed (the fill and rest stages)}; the imposed outlets close by their own speed's scale. Each is in
+    the model's conditions only while its stage is on."""
+    case = ctx.case
+    out = {}
+    if case.operation.outlet_mode == "free" and case.operation.stages[0] != "discharge":
+        fdim = ctx.mesh.topology.dim - 1
+        Wu = W.sub(flow_index)
+        Vu, _ = Wu.collapse()
+        facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["outlet"]]
+        out["gate"] = fem.dirichletbc(fem.Function(Vu), fem.locate_dofs_topological((Wu, Vu), fdim, facets), Wu)
+    return out
+
+
 def set_outlet_velocity(u_out, profile, scale: float) -> None:
     """u = scale U(x) n_out with n_out = (0, -1) on the horizontal outlet (profile: outlet.outlet_profile)."""
     u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -scale * profile(x[0])]))

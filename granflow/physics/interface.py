@@ -2,7 +2,8 @@
     dphi/dt + div(u phi) = gamma_r div(eps grad phi - phi (1 - phi) n),   n = grad phi / |grad phi|,
 with n taken from the last accepted step (so the step stays a smooth nonlinear problem). Zero flux at
 walls; at an outlet and where air leaves through the open top the flux is phi u.n; air enters the top
-with phi = 0. phi = 1 is granular, 0 air."""
+with phi = 0. A fill stage's feed is a source S of granular volume (physics/feed.py). phi = 1 is granular,
+0 air."""
 from __future__ import annotations
 
 import numpy as np
@@ -83,6 +84,8 @@ def residual(ctx, mix):
         F += phi * outflow_velocity(ctx) * s * w * ctx.ds("outlet")
     if ctx.has_boundary("top"):
         F += phi * ufl.max_value(ufl.dot(u, nf), 0.0) * s * w * ctx.ds("top")   # inflow carries phi = 0
+    if ctx.feed is not None:               # the fill stage's feed: granular volume created at the rate S
+        F -= ctx.feed.rate * s * w * ctx.dx                                                   # (L1f)
     return (ctx.scales.length / ctx.scales.velocity) * F
 
 

@@ -16,10 +16,12 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .. import frames
+from .. import stages
 from . import flow, fluidity, interface, temperature
 from .context import Context, Scales, TimeDerivative
 from .mixture import Mixture
 from .operators import Operators
+from .feed import FeedSource
 from .outlet import mean_cylinder_velocity, outflow_velocity, outlet_profile
 
 BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "fluidity": ["fluidity"], "interface": ["phi"],
@@ -95,6 +97,9 @@ class Model:
             # a value, or (now, previous, older) when the imposed field has a history (split coupling)
             ctx.now[f], ctx.prev[f], ctx.older[f] = value if isinstance(value, tuple) else (value,) * 3
         self.mixture = Mixture(ctx)
+        self.schedule = stages.schedule(case, scene.outline)
+        if self.schedule.feeds:
+            ctx.feed = FeedSource(ctx, case, scene.outline)             # placed before each step (set_stage)
 
         F = 0
         self.bcs = []
@@ -114,11 +119,17 @@ class Model:
             F += extra(ctx)
         self.F = F
         self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
+        self._stage_bcs = flow.stage_conditions(ctx, self.W, self.index["u"]) \
+            if "flow" in self.blocks and self.schedule.names != ["discharge"] else {}
+        if ctx.feed is not None or self._stage_bcs:
+            self.time_hooks.append(self.set_stage)
         if ctx.outlet_velocity is not None:
             self.outlet_speed, profile = outlet_profile(case, scene.outline)
-            ramp = case.operation.outlet_ramp
+            ramp, opens = case.operation.outlet_ramp, self.schedule.start("discharge")
+            # closed (u = 0) before the discharge stage; then the ramp to the full speed
             self.time_hooks.append(lambda t: flow.set_outlet_velocity(
-                ctx.outlet_velocity, profile, min(1.0, t / ramp) if ramp > 0 else 1.0))
+                ctx.outlet_velocity, profile, float(np.clip((t - opens) / ramp, 0.0, 1.0)) if ramp > 0
+                else float(t > opens)))
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
         # only a damped viscosity derivative (Mixture.damped_derivative) puts the iterate's copy in the forms
         self._iterate_used = any(c is self.w_iterate for c in ufl.algorithms.extract_coefficients(F))
@@ -156,7 +167,9 @@ class Model:
     def initial_state(self) -> None:
         """u = 0, hydrostatic p below the fill, theta = theta_0, phi from the fill level, omega = omega_0."""
         case, outline = self.case, self.scene.outline
-        level, g, rho = outline.fill_level, case.physics.gravity, case.material.density
+        g, rho = case.physics.gravity, case.material.density
+        # a silo filled by its fill stage starts empty (all air): the level below everything
+        level = -math.inf if self.schedule.feeds else outline.fill_level
         values = {
             "u": lambda x: np.zeros((2, x.shape[1])),
             "p": lambda x: rho * g * np.maximum(level - x[1], 0.0),
@@ -175,6 +188,29 @@ class Model:
         self.w_n.x.scatter_forward()
         self.w_nm1.x.array[:] = self.w_n.x.array
         self.w.x.array[:] = self.w_n.x.array
+
+    def set_stage(self, t: float) -> None:
+        """The stage's conditions at time t (stages.py): the feed placed on the heap (its rate 0 outside the
+        fill); a free orifice's gate until the discharge."""
+        if self.ctx.feed is not None:
+            self.ctx.feed.place(*self._previous_phi(), self.schedule.feeding(t))
+        bc = self._stage_bcs.get("gate")
+        if bc is not None:
+            present = any(b is bc for b in self.bcs)
+            if not self.schedule.outlet_open(t) and not present:
+                self.bcs.append(bc)
+            elif self.schedule.outlet_open(t) and present:
+                self.bcs[:] = [b for b in self.bcs if b is not bc]
+
+    def _previous_phi(self):
+        """(values, coordinates) of phi at the last accepted state: this model's field, or the imposed one
+        (the split coupling's fines model is given the flow model's phi)."""
+        if "phi" in self.index:
+            if not hasattr(self, "_phi_coords"):
+                self._phi_coords = self.space("phi").tabulate_dof_coordinates()
+            return self.w_n.x.array[self.dofs("phi")], self._phi_coords
+        prev = self.ctx.prev["phi"]
+        return prev.x.array, prev.function_space.tabulate_dof_coordinates()
 
     def at_iterate(self) -> None:
         """Record the Newton iterate w (the solver calls this whenever it sets w): w_iterate = w, where the

@@ -7,7 +7,7 @@ phi does, and it brings phi's interface diffusion to c; omega J_e is the fines' 
 set's air escape flux (L1e); v_s is the named percolation law,
 g_hat = g/|g| (it rotates with gravity in tumblers); no percolation into air (the phase weight);
 J_s.n = 0 and no diffusive flux on walls (natural); outflow c u.n at an outlet; air entering the top
-carries no fines (c = 0). int c is the fines volume: conserved exactly in a closed domain and changed
+carries no fines (c = 0); a fill stage's feed brings omega_feed S (physics/feed.py). int c is the fines volume: conserved exactly in a closed domain and changed
 only by the outlet flux in a silo. With no interface (phi = 1), c = omega.
 """
 from __future__ import annotations
@@ -67,4 +67,6 @@ def residual(ctx, mix):
          + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)
     if ctx.has_boundary("outlet"):
         F += c * outflow_velocity(ctx) * s * w * ctx.ds("outlet")
+    if ctx.feed is not None:               # the feed's fines: omega_feed S (physics/feed.py)
+        F -= ctx.const(case.operation.fill_omega) * ctx.feed.rate * s * w * ctx.dx            # (S1f)
     return (ctx.scales.length / ctx.scales.velocity) * F
