@@ -1,20 +1,20 @@
 """The fill stage's feed (stages.py): a source S [1/s] of granular volume that sits on the heap under the
 feed point, so the heap is built from its apex as a bounded heap is fed (Fan et al. 2014).
 
-    S = S0 B(x - x_f; w/2) B(y - y_f; h_f/2) (1 - phi),   B(s; a) = (1 + tanh((a - |s|)/eps_phi)) / 2,
+    S = S0 B(x - x_f; w/2) B(y - y_f; h_f/2),   B(s; a) = (1 + tanh((a - |s|)/eps_phi)) / 2,
 
 a smoothed box of the feed's width w (operation.fill_width) and height h_f (HEIGHT_CELLS bulk mesh sizes),
 centred at x_f (operation.fill_centre; the axis when axisymmetric) and at y_f = y_heap + h_f/2: its lower
 edge on the heap's top under the feed, y_heap, the highest point within the feed's width where phi >=
-HEAP_PHI, below the source's middle (the floor of an empty silo). The factor 1 - phi turns air into grains,
-never more grains into a full place; S0 makes the source's volume integral at the last state the feed
-rate, Q / L (planar, L the planar depth) or Q (axisymmetric, with 2 pi r). It enters the level set (S) and
-the fines (omega_feed S), not the continuity: the grains it makes replace air at rest and fall onto the
-heap (as a volume source, div u = S, it pushed its own grains up in a rising column, measured). The
+HEAP_PHI, below the source's middle (the floor of an empty silo). S0 makes its volume integral the feed
+rate, Q / L (planar, L the planar depth) or Q (axisymmetric, with 2 pi r). It enters the level set (S)
+and the fines (omega_feed S), not the continuity: the grains it makes replace air at rest and fall onto
+the heap (as a volume source, div u = S, it pushed its own grains up in a rising column, measured). The
 stream's fall from a real inlet is not modelled: at eps_phi = h/2 the thinning stream is not resolved,
 landed as a phi ~ 1/2 mush that splashed up the walls, and Newton failed (measured, 0.33 s). Placed from
 the last accepted state before each step (a time hook), S0 and y_f are fixed during the step's Newton
-iterations; outside the fill S0 = 0.
+iterations; outside the fill S0 = 0. Known limit (docs/model.md): S does not stop where its grains cannot
+leave (phi reached 2 in a closed hopper apex).
 """
 from __future__ import annotations
 
@@ -26,7 +26,6 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ..closures.rheology import clamp01
 from .outlet import planar_depth
 
 HEIGHT_CELLS = 4.0              # the source's height h_f in bulk mesh sizes
@@ -52,10 +51,8 @@ class FeedSource:
             return 0.5 * (1 + ufl.tanh((a - abs(s)) / eps))
 
         self.shape = box(x[0] - self.centre, self.half_width) * box(x[1] - self.y_f, 0.5 * self.height)
-        # the source turns air into grains: (1 - phi) keeps phi <= 1 where the feed's grains have not left
-        # (they piled to phi = 2 in the closed apex of an axisymmetric hopper without it)
-        self.rate = self.strength * self.shape * (1 - clamp01(ctx.now["phi"]))     # S [1/s]
-        self._shape_volume = fem.form(self.shape * (1 - clamp01(ctx.prev["phi"])) * ctx.ops.volume_weight * ctx.dx)
+        self.rate = self.strength * self.shape                                   # S [1/s]
+        self._shape_volume = fem.form(self.shape * ctx.ops.volume_weight * ctx.dx)
         self.depth = 1.0 if outline.axisymmetric else planar_depth(case)
 
     def heap_top(self, phi_values: np.ndarray, coords: np.ndarray) -> float:
