@@ -7,8 +7,11 @@ both outlet curves (equal-mass samples) and how far the filled one moves from th
 of the one against the other), wall times. Writes results/filled_silo.{csv,json,png}; run folders in
 results/filled_silo/ (git-ignored but for their summaries).
 
-    .venv/bin/python benchmarks/filled_silo.py [--law nonlocal_fluidity] [--fill-rate 1e-4] [--fill-width 0.02]
-        [--set KEY=VALUE ...] [--collect]
+    .venv/bin/python benchmarks/filled_silo.py [--case cases/silo_funnel.yaml] [--name filled_silo]
+        [--law nonlocal_fluidity] [--fill-rate 1e-4] [--fill-width 0.02] [--rest 1.0] [--set KEY=VALUE ...]
+        [--collect]
+    .venv/bin/python benchmarks/filled_silo.py --case cases/silo_filled.yaml --name filled_small_silo \
+        --fill-rate 5e-5 --fill-width 0.012 --rest 0.5
 """
 import argparse
 import json
@@ -26,6 +29,8 @@ CASE = ROOT / "cases" / "silo_funnel.yaml"
 
 def main():
     ap = argparse.ArgumentParser()
+    ap.add_argument("--case", default=str(CASE), help="a silo case (its own stages are replaced)")
+    ap.add_argument("--name", default="filled_silo", help="results/<name>.{csv,json,png} and run folders")
     ap.add_argument("--law", default="nonlocal_fluidity")
     ap.add_argument("--fill-rate", type=float, default=1e-4)
     ap.add_argument("--fill-width", type=float, default=0.02)
@@ -35,14 +40,16 @@ def main():
     a = ap.parse_args()
     common = [f"physics.rheology.law={a.law}", "output.samples_mode=equal_mass", "output.samples=18",
               "output.interval=1.0"] + a.extra
-    runs = {"homogeneous": common,
+    case = Path(a.case).resolve()
+    runs = {"homogeneous": common + ["operation.stages=[discharge]", "operation.fill_rate=null",
+                                     "operation.fill_width=null"],
             "filled": common + ["operation.stages=[fill, rest, discharge]", f"operation.fill_rate={a.fill_rate}",
                                 f"operation.fill_width={a.fill_width}", f"operation.rest_time={a.rest}"]}
-    base = OUT / "filled_silo"
+    base = OUT / a.name
     procs = {}
     if not a.collect:
         for name, sets in runs.items():          # both at once: one core each
-            cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASE), "--out", str(base / name), "--overwrite",
+            cmd = [sys.executable, "-m", "granflow.cli", "run", str(case), "--out", str(base / name), "--overwrite",
                    "--quiet"] + [x for s in sets for x in ("--set", s)]
             procs[name] = subprocess.Popen(cmd, cwd=ROOT)
         for p in procs.values():
@@ -79,10 +86,10 @@ def main():
                                                      [r["normalized_fines_fraction"] for r in hom],
                                                      [r["fraction_discharged"] for r in fil],
                                                      [r["normalized_fines_fraction"] for r in fil])
-    write_table("filled_silo", rows, extra={"case": str(CASE.relative_to(ROOT)), "fill_rate": a.fill_rate,
+    write_table(a.name, rows, extra={"case": str(case.relative_to(ROOT)), "fill_rate": a.fill_rate,
                                             "fill_width": a.fill_width, "rest_time": a.rest})
     if curves:
-        plot_series("filled_silo", curves, "fraction of the total discharged", "normalised fines fraction")
+        plot_series(a.name, curves, "fraction of the total discharged", "normalised fines fraction")
 
 
 if __name__ == "__main__":
