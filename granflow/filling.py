@@ -28,7 +28,7 @@ class Feed:
         self._fines_rate = fem.form(ctx.const(case.operation.fill_omega) * inflow) if self.has_fines else None
         self.volume, self.fines = BoundaryVolume(), BoundaryVolume()
         self.balance: Optional[Dict[str, object]] = None          # set at the end of the fill
-        self.fill_end = m.schedule.ends[m.schedule.names.index("fill")]
+        self.fill_end = m.schedule.end("fill")
         if state is not None and "feed" in state:
             self.volume.restore(state["feed"]["volume"])
             self.fines.restore(state["feed"]["fines"])

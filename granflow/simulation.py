@@ -25,7 +25,7 @@ from .discharge import Discharge
 from .filling import Feed
 from .output.summary import StepLog, write_summary
 from .physics.model import Model
-from .physics.outlet import planar_depth
+from .physics.outlet import volume_depth
 from .physics.segregation import omega_expression
 from .solver import NonlinearSolver
 from .monitors import Checkpoints, FieldOutput, StepRow, StepStatistics, StopSignal, UnreadOptions
@@ -95,9 +95,8 @@ class Run:
 
     @property
     def depth(self) -> float:
-        """What the 2D integrals are multiplied by to be real volumes: 1 axisymmetric (they carry 2 pi r),
-        the planar depth otherwise (1 for a tumbler)."""
-        return 1.0 if self.scene.outline.axisymmetric else planar_depth(self.case)
+        """What the 2D integrals are multiplied by to be real volumes (physics.outlet.volume_depth)."""
+        return volume_depth(self.case, self.scene.outline)
 
     def fines_volume(self) -> float:
         """Fines volume int c dV (c = phi omega, the transported fines volume fraction)."""

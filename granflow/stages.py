@@ -44,6 +44,10 @@ class Schedule:
         """The first stage end after t (infinite in the last stage)."""
         return next((end for end in self.ends if end > t * (1 + BOUNDARY_TOLERANCE) + 1e-15), math.inf)
 
+    def end(self, name: str) -> float:
+        """When stage `name` ends (infinite for the last stage or one the run does not have)."""
+        return self.ends[self.names.index(name)] if name in self.names else math.inf
+
     def start(self, name: str) -> float:
         """When stage `name` starts (0 for the first; infinite when the run has no such stage)."""
         if name not in self.names:

@@ -26,7 +26,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from .outlet import planar_depth
+from .outlet import volume_depth
 
 HEIGHT_CELLS = 4.0              # the source's height h_f in bulk mesh sizes
 HEAP_PHI = 0.9                  # the heap is where phi >= this: the falling grains under the source are not
@@ -53,7 +53,11 @@ class FeedSource:
         self.shape = box(x[0] - self.centre, self.half_width) * box(x[1] - self.y_f, 0.5 * self.height)
         self.rate = self.strength * self.shape                                   # S [1/s]
         self._shape_volume = fem.form(self.shape * ctx.ops.volume_weight * ctx.dx)
-        self.depth = 1.0 if outline.axisymmetric else planar_depth(case)
+        self.depth = volume_depth(case, outline)
+
+    def stop(self) -> None:
+        """No feed (outside the fill stage): S = 0, wherever the source stands."""
+        self.strength.value = 0.0
 
     def heap_top(self, phi_values: np.ndarray, coords: np.ndarray) -> float:
         """The highest point with phi >= HEAP_PHI within the feed's width and below the source's middle (the
@@ -66,11 +70,8 @@ class FeedSource:
         top = self.ctx.mesh.comm.allreduce(local, op=MPI.MAX)
         return top if math.isfinite(top) else self.floor
 
-    def place(self, phi_values, coords, feeding: bool) -> None:
-        """Put the source on the heap's top and scale it to the feed rate (0 when not feeding)."""
+    def place(self, phi_values, coords) -> None:
+        """Put the source on the heap's top and scale it to the feed rate."""
         self.y_f.value = self.heap_top(phi_values, coords) + 0.5 * self.height
-        if not feeding:
-            self.strength.value = 0.0
-            return
         volume = self.ctx.mesh.comm.allreduce(fem.assemble_scalar(self._shape_volume), op=MPI.SUM)
         self.strength.value = self.case.operation.fill_rate / (self.depth * volume)

@@ -193,7 +193,10 @@ class Model:
         """The stage's conditions at time t (stages.py): the feed placed on the heap (its rate 0 outside the
         fill); a free orifice's gate until the discharge."""
         if self.ctx.feed is not None:
-            self.ctx.feed.place(*self._previous_phi(), self.schedule.feeding(t))
+            if self.schedule.feeding(t):
+                self.ctx.feed.place(*self._previous_phi())
+            else:
+                self.ctx.feed.stop()          # nothing to place: no scan of phi in every later step
         bc = self._stage_bcs.get("gate")
         if bc is not None:
             present = any(b is bc for b in self.bcs)
@@ -205,12 +208,12 @@ class Model:
     def _previous_phi(self):
         """(values, coordinates) of phi at the last accepted state: this model's field, or the imposed one
         (the split coupling's fines model is given the flow model's phi)."""
-        if "phi" in self.index:
-            if not hasattr(self, "_phi_coords"):
-                self._phi_coords = self.space("phi").tabulate_dof_coordinates()
-            return self.w_n.x.array[self.dofs("phi")], self._phi_coords
-        prev = self.ctx.prev["phi"]
-        return prev.x.array, prev.function_space.tabulate_dof_coordinates()
+        own = "phi" in self.index
+        if not hasattr(self, "_phi_coords"):        # the mesh does not move: tabulated once
+            V = self.space("phi") if own else self.ctx.prev["phi"].function_space
+            self._phi_coords = V.tabulate_dof_coordinates()
+        values = self.w_n.x.array[self.dofs("phi")] if own else self.ctx.prev["phi"].x.array
+        return values, self._phi_coords
 
     def at_iterate(self) -> None:
         """Record the Newton iterate w (the solver calls this whenever it sets w): w_iterate = w, where the

@@ -18,6 +18,12 @@ def planar_depth(case) -> float:
     return depth if depth is not None else 1.0
 
 
+def volume_depth(case, outline) -> float:
+    """What the 2D integrals are multiplied by to be real volumes: 1 axisymmetric (they carry 2 pi r), the
+    planar depth otherwise (1 for a tumbler)."""
+    return 1.0 if outline.axisymmetric else planar_depth(case)
+
+
 def discharge_rate(case, outline) -> float:
     """Volumetric discharge rate Q [m^3/s]: imposed (rate), or Beverloo's law (beverloo; and for a free
     orifice, whose rate the flow sets, Beverloo's estimate: the scale of its stall and stagnation criteria).
