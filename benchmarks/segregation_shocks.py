@@ -12,9 +12,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import sys
+
 from _results import OUT, write_table
 
-from granflow.verification import ShearColumn
+# the verification problems live with the tests (tests/verification.py); this benchmark borrows one
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from verification import ShearColumn  # noqa: E402
 
 
 def main():

@@ -9,7 +9,7 @@ from dolfinx import fem
 
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
-from granflow.verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
+from verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
 
 JOP = {"mu_s": 0.38, "mu_2": 0.64, "I_0": 0.279}
 RHO, NU, D = 1500.0, 0.6, 1.0e-3          # bulk density, solid fraction, diameter

@@ -10,7 +10,7 @@ from mpi4py import MPI
 
 from granflow.physics.model import Model
 from granflow.simulation import Run
-from granflow.verification import rectangle_scene, tumbler_case
+from verification import rectangle_scene, tumbler_case
 
 N = 24                   # cells per side of the unit box
 EPS = 0.5 / N            # eps_phi = h/2

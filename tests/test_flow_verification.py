@@ -11,7 +11,7 @@ from granflow.closures import rheology
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
 
-from granflow.verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
+from verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
 
 
 def steady_solve(model, case):

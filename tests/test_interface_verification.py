@@ -16,7 +16,7 @@ from granflow.physics.model import Model
 from granflow.postprocess.fields import superlevel_area
 from granflow.simulation import Run
 
-from granflow.verification import rectangle_scene, tumbler_case
+from verification import rectangle_scene, tumbler_case
 
 R, CENTRE = 0.15, (0.5, 0.75)
 

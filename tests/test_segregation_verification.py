@@ -10,7 +10,7 @@ import ufl
 from dolfinx import fem
 from mpi4py import MPI
 
-from granflow.verification import ShearColumn, logistic_constant
+from verification import ShearColumn, logistic_constant
 
 H, S = ShearColumn.H, ShearColumn.S
 

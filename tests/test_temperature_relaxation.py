@@ -12,7 +12,7 @@ from dolfinx import fem
 from granflow.closures import rheology
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
-from granflow.verification import rectangle_scene, tumbler_case
+from verification import rectangle_scene, tumbler_case
 
 RHO, D, ETA0, THETA_STAR, MU = 1500.0, 1.0e-3, 4.0, 12.0, 0.5
 P, GAMMA_DOT = 500.0, 5.0

@@ -6,7 +6,7 @@ import pytest
 
 from granflow.stepper import LocalError
 from granflow.timestepping import StepController, StepFailure
-from granflow.verification import ShearColumn
+from verification import ShearColumn
 
 
 def controller(**kw):

@@ -12,9 +12,11 @@ from dolfinx import mesh as dmesh
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from .case import resolve
-from .geometry.mesher import SceneMesh, tag_boundaries
-from .geometry.shapes import Outline
+from granflow.case import resolve
+from granflow.geometry.mesher import SceneMesh, tag_boundaries
+from granflow.geometry.shapes import Outline
+from granflow.physics.model import Model
+from granflow.simulation import Run
 
 
 def rectangle_scene(nx, ny, width=1.0, height=1.0, markers=None, comm=MPI.COMM_WORLD, diagonal="crossed"):
@@ -90,7 +92,6 @@ class ShearColumn:
         scene = rectangle_scene(nx, ny, width, self.H, diagonal=diagonal)
         mesh = scene.mesh
         zero = ufl.as_vector([fem.Constant(mesh, PETSc.ScalarType(0.0))] * 2)
-        from .physics.model import Model
         p = fem.Constant(mesh, PETSc.ScalarType(0.0)) if pressure is None else pressure(ufl.SpatialCoordinate(mesh))
         self.model = Model(case, scene, imposed={
             "u": zero, "p": p,
@@ -106,7 +107,6 @@ class ShearColumn:
         self.model.time_hooks.append(lambda t: self.masses.append(self.model.integral(self.model.ctx.prev["fines"])))
 
     def run(self) -> int:
-        from .simulation import Run
         return Run(self.case, self.run_dir, quiet=True, model=self.model).execute()
 
     def omega(self):
