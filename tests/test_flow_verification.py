@@ -74,6 +74,90 @@ def test_slip_channel_exact(n):
 
 
 # ------------------------------------------------------------------------------------------------
+# Axisymmetric: Poiseuille flow down a pipe of radius R with Navier slip at its wall,
+# u_z = -(f/4 eta) (R^2 - r^2 + 2 lambda R), u_r = 0, p = 0: the weight r, the axis condition u_r = 0 and
+# the weighted Nitsche slip
+# ------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("n", [4, 8])
+def test_axisymmetric_pipe_flow_with_slip_exact(n):
+    case = tumbler_case(
+        physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0}},
+        operation={"rotation_speed": 0.0}, material=MATERIAL)
+    R = H
+    scene = rectangle_scene(n, 2 * n, R, LENGTH, axisymmetric=True, markers={
+        "wall": lambda x: np.isclose(x[0], R), "axis": lambda x: np.isclose(x[0], 0.0),
+        "outlet": lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
+    model = Model(case, scene)
+    mat, rh = case.material, case.physics.rheology
+    eta = float(rheology.granular_viscosity(THETA0, mat.diameter, mat.density, mat.eta0, mat.theta_star,
+                                            rh.eta_max, rh.theta_min, rh.eta_min))
+    f = (mat.density - mat.air_density) * case.physics.gravity
+    lam = mat.slip_ratio * mat.diameter
+
+    def exact(x):
+        return np.vstack([np.zeros(x.shape[1]), -(f / (4 * eta)) * (R * R - x[0] ** 2 + 2 * lam * R)])
+
+    pin_velocity(model, 2, exact)
+    pin_pressure(model, 0.0)
+    model.initial_state()
+    model.assign("p", lambda x: np.zeros(x.shape[1]), model.w)
+    steady_solve(model, case)
+    u, p = model.extract("u", model.w), model.extract("p", model.w)
+    x = ufl.SpatialCoordinate(scene.mesh)
+    u_ex = ufl.as_vector([0.0, -(f / (4 * eta)) * (R * R - x[0] ** 2 + 2 * lam * R)])
+    rel = l2_norm(scene.mesh, u - u_ex) / l2_norm(scene.mesh, u_ex)
+    # p against the scale of a pressure that would carry the weight, f L over the section
+    p_rel = l2_norm(scene.mesh, p) / (f * LENGTH * math.sqrt(R * LENGTH))
+    print(f"pipe n={n}: relative L2 error of u {rel:.2e}, of p {p_rel:.2e}")
+    # u is quadratic in r, inside P2, p = 0, and the weighted Nitsche slip is consistent: exact up to
+    # round-off. The planar equations, with the ends' velocity pinned to this profile, need a pressure
+    # gradient -f/2 instead (checked: p error 0.29).
+    assert rel < 1e-8 and p_rel < 1e-8
+
+
+# Axisymmetric stagnation flow u = (a r, -2 a z): divergence free only with the hoop term u_r/r, a constant
+# strain rate (hoop component a), so the viscous stress is divergence free and inertia sets the pressure,
+# p = -rho a^2 (r^2/2 + 2 z^2) - f z. p is quadratic: its P1 L2 error is O(h^2), and Taylor-Hood is not
+# pressure robust, so that error enters u (in P2 itself) at the velocity's L2 rate, O(h^3).
+STAGNATION_RATE = 2.0       # 1/s
+
+
+def test_axisymmetric_stagnation_flow_converges():
+    a, errors = STAGNATION_RATE, []
+    for n in (4, 8, 16):
+        case = tumbler_case(
+            physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0}},
+            operation={"rotation_speed": 0.0}, material=MATERIAL)
+        scene = rectangle_scene(n, 2 * n, H, LENGTH, axisymmetric=True, markers={
+            "axis": lambda x: np.isclose(x[0], 0.0),
+            "outlet": lambda x: np.isclose(x[0], H) | np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
+        model = Model(case, scene)
+        mat = case.material
+        rho, f = mat.density, (mat.density - mat.air_density) * case.physics.gravity
+
+        def exact(x):
+            return np.vstack([a * x[0], -2 * a * x[1]])
+
+        pin_velocity(model, 2, exact)
+        pin_pressure(model, 0.0)
+        model.initial_state()
+        model.assign("u", exact, model.w)
+        steady_solve(model, case)
+        u, p = model.extract("u", model.w), model.extract("p", model.w)
+        x = ufl.SpatialCoordinate(scene.mesh)
+        u_ex = ufl.as_vector([a * x[0], -2 * a * x[1]])
+        p_ex = -rho * a * a * (x[0] ** 2 / 2 + 2 * x[1] ** 2) - f * x[1]
+        errors.append((l2_norm(scene.mesh, u - u_ex) / l2_norm(scene.mesh, u_ex),
+                       l2_norm(scene.mesh, p - p_ex) / l2_norm(scene.mesh, p_ex)))
+    u_orders, p_orders = ([math.log2(errors[i][k] / errors[i + 1][k]) for i in range(2)] for k in (0, 1))
+    print("stagnation flow: u errors", [f"{e[0]:.1e}" for e in errors], "orders", [f"{o:.2f}" for o in u_orders],
+          "; p errors", [f"{e[1]:.2e}" for e in errors], "orders", [f"{o:.2f}" for o in p_orders])
+    # without the hoop term (planar div) this u is not divergence free and no pressure balances it: the
+    # errors are O(1) and grow (checked)
+    assert all(2.7 < o < 3.5 for o in u_orders) and all(1.8 < o < 2.5 for o in p_orders)
+
+
+# ------------------------------------------------------------------------------------------------
 # The tumbler frame's forces on exact states: Coriolis on a plug flow, centrifugal on a fluid at rest
 # ------------------------------------------------------------------------------------------------
 OMEGA = 2.0          # rad/s, the tumbler's rotation speed (its angular velocity in the lab is -OMEGA e_z)

@@ -19,15 +19,17 @@ from granflow.physics.model import Model
 from granflow.simulation import Run
 
 
-def rectangle_scene(nx, ny, width=1.0, height=1.0, markers=None, comm=MPI.COMM_WORLD, diagonal="crossed"):
+def rectangle_scene(nx, ny, width=1.0, height=1.0, markers=None, comm=MPI.COMM_WORLD, diagonal="crossed",
+                    axisymmetric=False):
     """A structured triangle mesh of [0, width] x [0, height], boundaries tagged by `markers`
-    (default: every boundary facet is `wall`)."""
+    (default: every boundary facet is `wall`); axisymmetric: x is the radius (the forms take the weight r
+    and the hoop terms)."""
     mesh = dmesh.create_rectangle(comm, [np.array([0.0, 0.0]), np.array([width, height])], [nx, ny],
                                   dmesh.CellType.triangle, diagonal=getattr(dmesh.DiagonalType, diagonal))
     markers = markers or {"wall": lambda x: np.full(x.shape[1], True)}
     tags = tag_boundaries(mesh, markers)
     outline = Outline("drum", vertices=[(0, 0), (width, 0), (width, height), (0, height)],
-                      edge_names=["wall"] * 4, fill_level=height)
+                      edge_names=["wall"] * 4, fill_level=height, axisymmetric=axisymmetric)
     return SceneMesh(mesh, None, tags, outline)
 
 
