@@ -6,12 +6,13 @@ key path and what is allowed; the CLI prints it and exits with status 2.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import hashlib
 import json
 import math
 from pathlib import Path
-from typing import Any, Dict, Iterable, List
+from typing import Any, Dict, Iterable, List, Optional
 
 import re
 
@@ -67,23 +68,39 @@ class CaseError(ValueError):
         super().__init__(where + message)
 
 
-class Section(dict):
-    """A resolved case section: a dict whose keys also read as attributes (case.scene.mesh.size)."""
+class Section:
+    """A resolved case section, frozen: its keys read as attributes (case.scene.mesh.size) and, as from a
+    mapping, by name (section["size"], "size" in section). Each section is a frozen dataclass made from its
+    schema table (section_type), typed from the parameters' kinds."""
 
-    def __getattr__(self, key):
-        try:
-            return self[key]
-        except KeyError as exc:
-            raise AttributeError(key) from exc
+    __slots__ = ()
+
+    def keys(self) -> List[str]:
+        return [f.name for f in dataclasses.fields(self)]
+
+    def items(self):
+        return [(k, getattr(self, k)) for k in self.keys()]
+
+    def __getitem__(self, key: str):
+        if key not in self.keys():
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __contains__(self, key) -> bool:
+        return key in self.keys()
+
+    def get(self, key: str, default=None):
+        return getattr(self, key) if key in self.keys() else default
 
     def to_dict(self) -> Dict[str, Any]:
         return {k: (v.to_dict() if isinstance(v, Section) else copy.deepcopy(v)) for k, v in self.items()}
 
 
-class Case(Section):
-    """The resolved case: every schema key present, defaults filled in, values checked."""
+class CaseMeasures:
+    """What a case says beyond its keys (the equipment, the bed's omega, the run folder, the mesh's hash):
+    shared by the frozen case and the draft that case.resolve checks."""
 
-    source: str = "<case>"
+    __slots__ = ()
 
     @property
     def equipment(self) -> str:
@@ -118,8 +135,75 @@ class Case(Section):
             text += hashlib.sha1(Path(self.scene.geometry.file).read_bytes()).hexdigest()
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
+
+class Case(Section, CaseMeasures):
+    """The resolved case: every schema key present, defaults filled in, values checked, nothing changeable
+    (its type is made from schema.ROOT by section_type)."""
+
+    __slots__ = ()
+
+    def to_dict(self) -> Dict[str, Any]:
+        out = super().to_dict()
+        out.pop("source")           # where the case was read from, not a case key
+        return out
+
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
+
+
+class Draft(dict):
+    """A section while case.resolve checks it and fills in the defaults that depend on other keys: a
+    mutable dict whose keys also read as attributes. freeze() turns the finished draft into Sections."""
+
+    def __getattr__(self, key):
+        try:
+            return self[key]
+        except KeyError as exc:
+            raise AttributeError(key) from exc
+
+
+class CaseDraft(Draft, CaseMeasures):
+    """The whole case as a Draft."""
+
+
+KIND_TYPES = {"float": float, "int": int, "bool": bool, "str": str, "list": List[str], "floats": List[float],
+              "mapping": Dict[str, Any]}
+_SECTION_TYPES: Dict[Any, type] = {}
+
+
+def section_type(name: str, table: Dict[str, Any], geometry: Dict[str, Param], base=Section) -> type:
+    """The frozen dataclass of a schema table: one field per key, typed from its Param's kind (Optional
+    where null is allowed), a subsection's field typed by its own section type."""
+    fields = []
+    for key, spec in table.items():
+        if isinstance(spec, dict) or spec == "GEOMETRY":
+            sub = spec if isinstance(spec, dict) else geometry
+            kind = section_type(f"{name}_{key}", sub, geometry)
+        else:
+            kind = KIND_TYPES[spec.kind]
+            if spec.optional or spec.default is None:
+                kind = Optional[kind]
+        fields.append((key, kind))
+    signature = (name, base, tuple((k, str(t)) for k, t in fields))
+    made = _SECTION_TYPES.get(signature)
+    if made is None:
+        extra = [("source", str, dataclasses.field(default="<case>"))] if base is Case else []
+        made = dataclasses.make_dataclass(name.title().replace("_", ""), fields + extra, bases=(base,),
+                                          frozen=True, eq=True)
+        _SECTION_TYPES[signature] = made
+    return made
+
+
+def freeze(draft: Dict[str, Any], table: Dict[str, Any], geometry: Dict[str, Param], name: str = "case",
+           base=Section, **extra) -> Section:
+    """The frozen section of a resolved draft (a nested dict of checked values) for its schema table."""
+    values = {}
+    for key, spec in table.items():
+        if isinstance(spec, dict) or spec == "GEOMETRY":
+            values[key] = freeze(draft[key], spec if isinstance(spec, dict) else geometry, geometry, f"{name}_{key}")
+        else:
+            values[key] = draft[key]
+    return section_type(name, table, geometry, base)(**values, **extra)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -181,15 +265,15 @@ def resolve(raw: Dict[str, Any], source: str = "<case>") -> Case:
     family = _check_value(source, "scene.family", scene_raw.get("family", None), schema.SCENE["family"])
     regime = _check_value(source, "scene.regime", scene_raw.get("regime", None), schema.SCENE["regime"])
     geometry = schema.geometry_table(family, regime)
-    case = Case(_resolve_table(source, "", raw, schema.ROOT, geometry))
-    case.source = source
+    case = CaseDraft(_resolve_table(source, "", raw, schema.ROOT, geometry))
     _check_family_keys(source, "", raw, schema.ROOT, case)
+    _derived_defaults(case)
     _cross_checks(case, source)
-    return case
+    return freeze(case, schema.ROOT, geometry, base=Case, source=source)
 
 
 def _resolve_table(source: str, prefix: str, raw: Any, table: Dict[str, Any],
-                   geometry: Dict[str, Param]) -> Section:
+                   geometry: Dict[str, Param]) -> Draft:
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):
@@ -200,7 +284,7 @@ def _resolve_table(source: str, prefix: str, raw: Any, table: Dict[str, Any],
             suggestion = f"; did you mean '{prefix}{hint[0]}'?" if hint else ""
             raise CaseError(source, f"{prefix}{key}", "unknown key" + suggestion
                             + " Allowed here: " + ", ".join(table))
-    out = Section()
+    out = Draft()
     for key, spec in table.items():
         path = f"{prefix}{key}"
         value = raw.get(key)
@@ -224,7 +308,7 @@ def equipment(family: str, geometry) -> str:
 FAMILY_PREFIXES = {"tumblers:": "tumbler", "silos:": "silo"}
 
 
-def _check_family_keys(source: str, prefix: str, raw: Any, table: Dict[str, Any], case: "Case") -> None:
+def _check_family_keys(source: str, prefix: str, raw: Any, table: Dict[str, Any], case: "CaseDraft") -> None:
     """A key given for the other kind of equipment (rotation_speed on a silo, outlet_rate on a drum) would be
     silently ignored: refuse it. The schema marks such keys by their description's "tumblers:" or "silos:".
     A key at its default is not refused: a resolved case (a run's case.yaml) lists every key."""
@@ -316,7 +400,7 @@ def _check_range(source: str, path: str, value: Any, p: Param) -> None:
 # --------------------------------------------------------------------------------------------------
 # Checks across keys
 # --------------------------------------------------------------------------------------------------
-def _check_stages(case: Case, fail) -> None:
+def _check_stages(case: CaseDraft, fail) -> None:
     """operation.stages: each at most once, in the order fill, rest, discharge, silos only; a fill stage
     needs its feed (fill_rate, fill_width) inside the silo, and nothing of a fill is given without one."""
     op, sc = case.operation, case.scene
@@ -348,11 +432,40 @@ def _check_stages(case: Case, fail) -> None:
     elif abs(op.fill_centre) + 0.5 * op.fill_width >= radius:
         fail("operation.fill_width", f"the feed [{op.fill_centre - 0.5 * op.fill_width:g}, "
              f"{op.fill_centre + 0.5 * op.fill_width:g}] m must lie inside the silo, |x| < {radius:g} m")
-    if op.fill_omega is None:
-        op["fill_omega"] = case.physics.segregation_params.omega0
 
 
-def _cross_checks(case: Case, source: str) -> None:
+def _derived_defaults(case: CaseDraft) -> None:
+    """The defaults that depend on other keys, all here: a silo family's regime (funnel) and its outlet
+    rate; the blocks and viscosity bounds of the rheology law; the interface-band pressure floor; the
+    family's mesh size and the interface thickness from it; the output fields the blocks can produce; a
+    fill stage's feed composition (the bed's omega0)."""
+    sc, op, ph = case.scene, case.operation, case.physics
+    rh = ph.rheology
+    if sc.family in schema.SILOS:
+        if sc.regime is None:
+            sc["regime"] = "funnel"
+        if op.outlet_rate is None:
+            op["outlet_rate"] = schema.DEFAULT_OUTLET_RATE[sc.regime]
+    for block in ("temperature", "fluidity"):
+        if ph[block] is None:
+            ph[block] = schema.LAW_BLOCK[rh.law] == block and ph.flow
+    for key, value in schema.LAW_DEFAULTS[rh.law].items():
+        if rh[key] is None:
+            rh[key] = value
+    if rh.interface_pressure_band is None:
+        # mu_I in silos: the band floor made Newton 2-cycle at the wall's contact line (schema source)
+        rh["interface_pressure_band"] = 2.0 if case.is_tumbler or rh.law == "nonlocal_fluidity" else 0.0
+    if sc.mesh.size is None and sc.family in schema.MESH_SIZE_DEFAULTS:     # a user geometry must state it
+        sc.mesh["size"] = schema.MESH_SIZE_DEFAULTS[sc.family]
+    if ph.interface_params.thickness is None and sc.mesh.size is not None:
+        ph.interface_params["thickness"] = 0.5 * sc.mesh.size         # eps_phi: half the bulk element size
+    if case.output.fields is None:
+        case.output["fields"] = available_fields(case)
+    if "fill" in op.stages and op.fill_omega is None:
+        op["fill_omega"] = ph.segregation_params.omega0
+
+
+def _cross_checks(case: CaseDraft, source: str) -> None:
     def fail(path: str, message: str):
         raise CaseError(source, path, message)
 
@@ -381,16 +494,12 @@ def _cross_checks(case: Case, source: str) -> None:
                  "default rates belong to the silo families' outlets), a number > 0 (m^3/s); or outlet_mode: "
                  "free or beverloo")
     else:
-        if sc.regime is None:
-            sc["regime"] = "funnel"
         if g.outlet_width >= g.diameter:
             fail("scene.geometry.outlet_width", f"must be smaller than the diameter ({g.diameter:g} m)")
         from .geometry.silo import silo_height  # the geometry module owns the shape
         top = silo_height(g)
         if g.fill_level >= top:
             fail("scene.geometry.fill_level", f"must lie below the silo top at {top:g} m")
-        if case.operation.outlet_rate is None:
-            case.operation["outlet_rate"] = schema.DEFAULT_OUTLET_RATE[sc.regime]
 
     _check_stages(case, fail)
     if mat.fine_diameter is not None and mat.coarse_diameter is not None \
@@ -408,19 +517,11 @@ def _cross_checks(case: Case, source: str) -> None:
     rh = ph.rheology
     for block, what in (("temperature", "granular temperature"), ("fluidity", "granular fluidity")):
         needed = schema.LAW_BLOCK[rh.law] == block
-        if ph[block] is None:
-            ph[block] = needed and ph.flow
-        elif ph[block] and not needed:
+        if ph[block] and not needed:
             fail(f"physics.{block}", f"the rheology law {rh.law!r} has no {what}: set it false or leave it out")
         elif block == "fluidity" and needed and ph.flow and not ph[block]:
             # (artoni_theta without T1 runs at a constant theta_initial; the fluidity law has no such state)
             fail(f"physics.{block}", f"the rheology law {rh.law!r} needs the {what}: set it true or leave it out")
-    for key, value in schema.LAW_DEFAULTS[rh.law].items():
-        if rh[key] is None:
-            rh[key] = value
-    if rh.interface_pressure_band is None:
-        # mu_I in silos: the band floor made Newton 2-cycle at the wall's contact line (schema source)
-        rh["interface_pressure_band"] = 2.0 if case.is_tumbler or rh.law == "nonlocal_fluidity" else 0.0
     if rh.law != "artoni_theta" and not rh.mu_s < rh.mu_2:
         fail("physics.rheology.mu_2", f"must exceed physics.rheology.mu_s ({rh.mu_s:g}): mu(I) rises from mu_s to mu_2")
     if rh.law == "mu_I" and rh.regularisation == "barker_gray":
@@ -443,13 +544,6 @@ def _cross_checks(case: Case, source: str) -> None:
              "masses are per (the outlet log and balances are real masses); or scene.axisymmetric: true")
     if case.is_silo and not ph.interface:
         fail("physics.interface", "a discharging silo has a moving free surface: must be true")
-
-    if sc.mesh.size is None:
-        sc.mesh["size"] = schema.MESH_SIZE_DEFAULTS[sc.family]
-    if ph.interface_params.thickness is None:
-        ph.interface_params["thickness"] = 0.5 * sc.mesh.size         # eps_phi: half the bulk element size
-    if case.output.fields is None:
-        case.output["fields"] = available_fields(case)
 
     t = case.time
     if not t.dt_min <= t.dt_initial <= t.dt_max:
@@ -477,7 +571,7 @@ def _cross_checks(case: Case, source: str) -> None:
         case.output["data"] = str(data)
 
 
-def _check_user_geometry(case: Case, source: str) -> None:
+def _check_user_geometry(case: CaseDraft, source: str) -> None:
     """scene.family gmsh: the file is there and describes a domain granflow can mesh (read with gmsh, not
     meshed), with the keys its equipment needs; the file's path is made absolute."""
     from .geometry import scene_outline
