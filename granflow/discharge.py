@@ -52,9 +52,9 @@ class Discharge:
         """Log the accepted step (a stepper.StepResult); decide whether the discharge has ended."""
         run, m, op = self.run, self.run.model, self.case.operation
         t, dt = result.t, result.dt
-        rate = self.depth * m.outlet_flux(m.ctx.now["phi"])
+        rate = self.depth * m.outlet_flux(m.ctx.fields.phi.now)
         nan = float("nan")
-        self.log.add(t, dt, rate, self.depth * m.outlet_flux(m.ctx.now["fines"]) if self.has_fines else nan,
+        self.log.add(t, dt, rate, self.depth * m.outlet_flux(m.ctx.fields.fines.now) if self.has_fines else nan,
                      self.depth * volume, self.depth * run.fines_volume() if self.has_fines else nan,
                      a0=float(m.ctx.ddt.a0.value), a2=float(m.ctx.ddt.a2.value))
         f = self.fraction_discharged
@@ -76,7 +76,7 @@ class Discharge:
     def stagnant_fraction(self) -> float:
         """Fraction of the granular volume moving slower than STAGNANT_SPEED of the mean outlet speed."""
         m = self.run.model
-        u = m.ctx.now["u"]
+        u = m.ctx.fields.u.now
         limit = STAGNANT_SPEED * self.reference_rate / outlet_area(self.case, self.run.scene.outline)
         slow = ufl.conditional(ufl.lt(ufl.dot(u, u), limit ** 2), 1.0, 0.0)
         return m.integral(m.mixture.phi * slow) / m.integral(m.mixture.phi)

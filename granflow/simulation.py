@@ -39,14 +39,14 @@ PROGRESS_SECONDS = 10.0                # between progress lines when the output 
 def output_expressions(model, names):
     """UFL expressions of the requested output fields at the state the model holds."""
     ctx, mix, case = model.ctx, model.mixture, model.case
-    make = {"u": lambda: ctx.now["u"], "p": lambda: ctx.now["p"], "theta": lambda: ctx.now["theta"],
-            "fluidity": lambda: ctx.now["fluidity"],
-            "phi": lambda: ctx.now["phi"], "omega": lambda: omega_expression(ctx),
-            "fines": lambda: ctx.now["fines"], "eta": lambda: mix.eta,
+    make = {"u": lambda: ctx.fields.u.now, "p": lambda: ctx.fields.p.now, "theta": lambda: ctx.fields.theta.now,
+            "fluidity": lambda: ctx.fields.fluidity.now,
+            "phi": lambda: ctx.fields.phi.now, "omega": lambda: omega_expression(ctx),
+            "fines": lambda: ctx.fields.fines.now, "eta": lambda: mix.eta,
             "shear_rate": lambda: mix.shear, "inertial_number": mix.inertial_number,
             "mean_diameter": lambda: mix.diameter,
             "u_lab": lambda: frames.lab_velocity(
-                ctx.now["u"], ctx.const(frames.tumbler_rotation(case.operation.rotation_speed)), ctx.ops.x)}
+                ctx.fields.u.now, ctx.const(frames.tumbler_rotation(case.operation.rotation_speed)), ctx.ops.x)}
     return {name: make[name]() for name in names}
 
 
@@ -67,7 +67,7 @@ class Run:
             self.solver = NonlinearSolver(self.model, case)
         self.controller = StepController.from_case(case.time)
         m = self.model
-        self.phi_volume = ufl.as_ufl(m.ctx.now["phi"]) if "phi" in m.ctx.now else None
+        self.phi_volume = ufl.as_ufl(m.ctx.fields.phi.now) if m.ctx.fields.phi is not None else None
         self.cells = comm.allreduce(m.mesh.topology.index_map(2).size_local, op=MPI.SUM)
         self.dofs = m.W.dofmap.index_map.size_global * m.W.dofmap.index_map_bs
         self.omega_tolerance = case.solver.fraction_tolerance
@@ -100,7 +100,7 @@ class Run:
 
     def fines_volume(self) -> float:
         """Fines volume int c dV (c = phi omega, the transported fines volume fraction)."""
-        return self.model.integral(self.model.ctx.now["fines"])
+        return self.model.integral(self.model.ctx.fields.fines.now)
 
     def omega_range(self):
         """(min, max) of omega = c/phi well inside the granular material (phi >= 0.9: in the interface a
@@ -173,7 +173,7 @@ class Run:
                 clear_previous_outputs(self.run_dir)
             (self.run_dir / "case.yaml").write_text(case.to_yaml())
         self.log(f"granflow run {case.name}: {self.cells} cells, {self.dofs} dofs, {self.comm.size} rank(s), "
-                 f"blocks {', '.join(m.blocks)}")
+                 f"blocks {', '.join(b.name for b in m.blocks)}")
         self.comm.Barrier()
         if not self.prepared:
             m.initial_state()
@@ -270,7 +270,7 @@ class Run:
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
             "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
-            "ranks": self.comm.size, "blocks": m.blocks, "steps": step, "rejected_steps": stepper.rejected_total,
+            "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step, "rejected_steps": stepper.rejected_total,
             "newton_iterations_total": stepper.newton_total,
             **statistics.summary(),
             # closed scenes: the drift of the conserved granular volume; a silo's balance (below) counts

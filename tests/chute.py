@@ -33,7 +33,7 @@ def end_tractions(ctx, zeta, h, side_wall=None, depth=None):
     sigma = ufl.as_matrix([[-p, p * ratio], [p * ratio, -p]])
     n = ufl.FacetNormal(ctx.mesh)
     sc = ctx.scales
-    return -(1.0 / (sc.density * sc.gravity)) * ufl.dot(ufl.dot(sigma, n), ctx.tests["u"]) * ctx.ds("outlet")
+    return -(1.0 / (sc.density * sc.gravity)) * ufl.dot(ufl.dot(sigma, n), ctx.fields.u.test) * ctx.ds("outlet")
 
 
 def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, side_wall=None, depth=None,

@@ -276,7 +276,7 @@ def mms_sources(ctx, slip):
     t_tan = traction - ufl.dot(traction, n) * n
     u_tan = u - ufl.dot(u, n) * n
     wall_load = t_tan + eta / (mat["slip_ratio"] * d) * u_tan
-    v, s = ctx.tests["u"], ctx.tests["theta"]
+    v, s = ctx.fields.u.test, ctx.fields.theta.test
     sc = ctx.scales
     F_m = -ufl.dot(R_m, v) * ctx.dx - ufl.dot(wall_load, v) * ctx.ds("wall")
     F_t = -R_t * s * ctx.dx - k * ufl.dot(ufl.grad(theta), n) * s * ctx.ds("wall")

@@ -84,7 +84,7 @@ def test_error_control_on_a_decaying_diffusion_mode(tmp_path):
                           **kw)
         for state in (col.model.w_n, col.model.w_nm1, col.model.w):
             col.model.assign("fines", lambda x: 0.3 + 0.1 * np.cos(np.pi * x[1] / H), state)
-        col.mass0 = col.model.integral(col.model.ctx.now["fines"])
+        col.mass0 = col.model.integral(col.model.ctx.fields.fines.now)
         assert col.run() == 0
         assert col.fines_mass_error() < 1e-10
         return col

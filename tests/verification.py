@@ -103,10 +103,10 @@ class ShearColumn:
         for state in (self.model.w_n, self.model.w_nm1, self.model.w):
             self.model.assign("fines", lambda x: np.full(x.shape[1], omega0), state)
         self.case, self.run_dir, self.omega0, self.t_end = case, Path(run_dir), omega0, t_end
-        self.mass0 = self.model.integral(self.model.ctx.now["fines"])
+        self.mass0 = self.model.integral(self.model.ctx.fields.fines.now)
         # the fines volume of every accepted state (the hooks run before each step from the last one)
         self.masses = []
-        self.model.time_hooks.append(lambda t: self.masses.append(self.model.integral(self.model.ctx.prev["fines"])))
+        self.model.time_hooks.append(lambda t: self.masses.append(self.model.integral(self.model.ctx.fields.fines.prev)))
 
     def run(self) -> int:
         return Run(self.case, self.run_dir, quiet=True, model=self.model).execute()
@@ -118,7 +118,7 @@ class ShearColumn:
     def fines_mass_error(self) -> float:
         """The largest relative departure of the fines volume from its initial value, over every accepted
         state of the run (the last one included)."""
-        masses = self.masses + [self.model.integral(self.model.ctx.prev["fines"])]
+        masses = self.masses + [self.model.integral(self.model.ctx.fields.fines.prev)]
         return max(abs(m - self.mass0) for m in masses) / self.mass0
 
     def two_shock_l1(self) -> float:

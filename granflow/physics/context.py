@@ -1,5 +1,5 @@
 """What a physics block sees: the mesh, measures, operators, case parameters as constants, the time
-discretisation and the fields (unknowns of the mixed space, or imposed expressions)."""
+discretisation and the fields (physics/state.py: each solved for or imposed)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -8,7 +8,12 @@ from typing import Dict, Optional
 import numpy as np
 import ufl
 from dolfinx import fem
+from dolfinx import mesh as dmesh
 from petsc4py import PETSc
+
+from ..case import Case
+from .operators import Operators
+from .state import Fields
 
 
 @dataclass
@@ -48,21 +53,16 @@ class TimeDerivative:
 
 @dataclass
 class Context:
-    case: object
-    mesh: object
-    facet_tags: object
-    ops: object
+    case: Case
+    mesh: dmesh.Mesh
+    facet_tags: dmesh.MeshTagsMetaClass
+    ops: Operators
     scales: Scales
     ddt: TimeDerivative
     time: fem.Constant
     gravity: fem.Constant
     quadrature_degree: int
-    # name -> UFL expression at the new time level, at t_n and at t_{n-1}
-    now: Dict[str, object] = field(default_factory=dict)
-    prev: Dict[str, object] = field(default_factory=dict)
-    older: Dict[str, object] = field(default_factory=dict)
-    tests: Dict[str, object] = field(default_factory=dict)
-    unknown: set = field(default_factory=set)
+    fields: Fields = field(default_factory=Fields)     # each solved or imposed, at the three time levels
     h: object = None            # mesh size (cell diameter)
     h_min: float = 0.0          # smallest cell size (for eps_phi defaults and CFL)
     outlet_velocity: object = None   # silos: the plug-flow outlet velocity Function (set by set_time)

@@ -9,18 +9,19 @@ from petsc4py import PETSc
 
 from .. import frames
 from ..geometry.shapes import BOUNDARY_IDS
+from .block import Block, FieldSpec
 
 
 def residual(ctx, mix):
     """The momentum and continuity residuals, each made dimensionless by its scale."""
     case, ops = ctx.case, ctx.ops
-    u, p = ctx.now["u"], ctx.now["p"]
-    v, q = ctx.tests["u"], ctx.tests["p"]
+    u, p = ctx.fields.u.now, ctx.fields.p.now
+    v, q = ctx.fields.u.test, ctx.fields.p.test
     w, dx = ops.weight, ctx.dx
     rho = mix.rho
 
     sigma = mix.stress(u, p)
-    acceleration = ctx.ddt(u, ctx.prev["u"], ctx.older["u"]) + ufl.grad(u) * u
+    acceleration = ctx.ddt(u, ctx.fields.u.prev, ctx.fields.u.older) + ufl.grad(u) * u
     # Buoyant weight: p is the pressure above the air's hydrostatic pressure, so air at rest carries
     # no load (and the air pressure relief below cannot make it fall).
     body = (rho - mix.rho_a) * ctx.gravity
@@ -37,7 +38,7 @@ def residual(ctx, mix):
         F_momentum += ufl.dot(side_wall_friction(ctx, mix, u), v) * w * dx                 # (M2w)
 
     F_mass = -q * ops.div(u) * w * dx                                                 # (M1)
-    if case.is_tumbler and "phi" in ctx.now:
+    if case.is_tumbler and ctx.fields.phi is not None:
         # Closed tumbler: pure air (phi < phi_r) relieves pressure, p = -zeta_a div u, so p stays at the
         # gauge zero in the air and its level is fixed without a point that is always air. Mixture films
         # (phi >= phi_r) stay incompressible: relieved, a film at a wall lost its pressure, hence its
@@ -124,3 +125,25 @@ def set_outlet_velocity(u_out, profile, scale: float) -> None:
     """u = scale U(x) n_out with n_out = (0, -1) on the horizontal outlet (profile: outlet.outlet_profile)."""
     u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -scale * profile(x[0])]))
 
+
+class Flow(Block):
+    """Mass and momentum: u (P2 vector) and p (P1), Taylor-Hood."""
+
+    name = "flow"
+    fields = (FieldSpec("u", degree=2, vector=True), FieldSpec("p"))
+
+    def residual(self, ctx, mix):
+        return residual(ctx, mix)
+
+    def dirichlet_conditions(self, ctx, W, index):
+        return dirichlet_conditions(ctx, W, index["u"])
+
+    def value_scales(self, ctx):
+        sc = ctx.scales
+        return {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length}
+
+    def initial_values(self, case, level, solved):
+        """At rest, the pressure hydrostatic below the fill level."""
+        rho, g = case.material.density, case.physics.gravity
+        return {"u": lambda x: np.zeros((2, x.shape[1])),
+                "p": lambda x: rho * g * np.maximum(level - x[1], 0.0)}

@@ -10,13 +10,15 @@ free surface is close to the papers' zero-flux surface (measured on the 4 mm DEM
 measures as with the reaction everywhere, in 44 s instead of 72 s, 3 rejected steps instead of 10)."""
 from __future__ import annotations
 
+import numpy as np
 import ufl
 
 from ..closures import fluidity as closure
+from .block import Block, FieldSpec
 
 
 def residual(ctx, mix):
-    g, s = ctx.now["fluidity"], ctx.tests["fluidity"]
+    g, s = ctx.fields.fluidity.now, ctx.fields.fluidity.test
     rh = ctx.case.physics.rheology
     A = ctx.const(rh.nonlocal_amplitude)
     mu = mix.stress_ratio
@@ -27,3 +29,19 @@ def residual(ctx, mix):
          * (g - g_loc) * s) * w * ctx.dx                                                              # (F1)
     sc = ctx.scales
     return (1.0 / (ctx.case.physics.rheology.mu_s * sc.velocity / sc.length)) * F
+
+
+class Fluidity(Block):
+    """The granular fluidity g (P1) of the nonlocal fluidity law."""
+
+    name = "fluidity"
+    fields = (FieldSpec("fluidity"),)
+
+    def residual(self, ctx, mix):
+        return residual(ctx, mix)
+
+    def value_scales(self, ctx):
+        return {"fluidity": ctx.scales.velocity / ctx.scales.length}
+
+    def initial_values(self, case, level, solved):
+        return {"fluidity": lambda x: np.zeros(x.shape[1])}            # at rest

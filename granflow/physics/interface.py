@@ -10,6 +10,7 @@ import numpy as np
 import ufl
 
 from ..closures import rheology
+from .block import Block, FieldSpec
 from .outlet import outflow_velocity
 
 # phi (1 - phi) below this counts as a pure phase in the escape flux's mixing measure m.
@@ -37,7 +38,7 @@ def last_normal(ctx):
     """n = grad phi_n / sqrt(|grad phi_n|^2 + (delta/eps)^2), phi_n the last accepted step."""
     eps = ctx.const(thickness(ctx.case))
     delta = ctx.const(ctx.case.physics.interface_params.normal_regularisation)
-    grad_n = ufl.grad(ctx.prev["phi"])
+    grad_n = ufl.grad(ctx.fields.phi.prev)
     return grad_n / ufl.sqrt(ufl.dot(grad_n, grad_n) + (delta / eps) ** 2)
 
 
@@ -51,11 +52,11 @@ def escape_flux(ctx):
     bed at eta ~ 1e5 Pa s otherwise holds such air for ever, where real grains fall into the void at
     ~ sqrt(g d). The fines drift with the grains, omega J_e (it vanishes in the air, where c/phi is
     noise). Zero normal flux at walls (natural): int phi is unchanged."""
-    phi = ctx.now["phi"]
+    phi = ctx.fields.phi.now
     v = escape_speed(ctx)
     if v == 0.0:
         return 0.0 * ctx.gravity
-    phi_n = rheology.clamp01(ctx.prev["phi"])
+    phi_n = rheology.clamp01(ctx.fields.phi.prev)
     grad_n = ufl.grad(phi_n)
     eps = ctx.const(thickness(ctx.case))
     m = ufl.max_value(1 - eps * ufl.sqrt(ufl.dot(grad_n, grad_n)) / (phi_n * (1 - phi_n) + MIXED_FLOOR), 0.0)
@@ -66,7 +67,7 @@ def reinitialisation_flux(ctx, q=None):
     """F(q) = -gamma_r (eps grad q - q (1 - phi) n), n from the last accepted step. For q = phi it is L1's
     flux, dphi/dt + div(u phi + F(phi)) = 0; for the fines volume fraction q = c = omega phi it equals
     omega F(phi) at uniform omega, so the fines follow the interface, and it is linear in c."""
-    phi = ctx.now["phi"]
+    phi = ctx.fields.phi.now
     q = phi if q is None else q
     eps = ctx.const(thickness(ctx.case))
     gamma = ctx.const(reinit_speed(ctx))
@@ -74,10 +75,10 @@ def reinitialisation_flux(ctx, q=None):
 
 
 def residual(ctx, mix):
-    phi, s = ctx.now["phi"], ctx.tests["phi"]
-    u = ctx.now["u"]
+    phi, s = ctx.fields.phi.now, ctx.fields.phi.test
+    u = ctx.fields.u.now
     w = ctx.ops.weight
-    F = (ctx.ddt(phi, ctx.prev["phi"], ctx.older["phi"]) * s
+    F = (ctx.ddt(phi, ctx.fields.phi.prev, ctx.fields.phi.older) * s
          - ufl.dot(u * phi + reinitialisation_flux(ctx) + escape_flux(ctx), ufl.grad(s))) * w * ctx.dx  # (L1, L1e)
     nf = ufl.FacetNormal(ctx.mesh)
     if ctx.has_boundary("outlet"):
@@ -94,3 +95,19 @@ def initial_profile(level: float, eps: float):
     def profile(x):
         return 1.0 / (1.0 + np.exp(np.clip((x[1] - level) / eps, -200, 200)))
     return profile
+
+
+class Interface(Block):
+    """The level set phi (P1): the granular phase's indicator, its free surface at phi = 1/2."""
+
+    name = "interface"
+    fields = (FieldSpec("phi"),)
+
+    def residual(self, ctx, mix):
+        return residual(ctx, mix)
+
+    def value_scales(self, ctx):
+        return {"phi": 1.0}
+
+    def initial_values(self, case, level, solved):
+        return {"phi": initial_profile(level, thickness(case))}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import ufl
 
 from ..closures import fluidity, mu_of_I, rheology
+from .segregation import omega_expression
 
 
 class Mixture:
@@ -24,35 +25,34 @@ class Mixture:
         self.shear_floor, self.p_floor = c(rh.shear_rate_floor), c(p_floor)
         self.k0 = c(mat.k0)
 
-        now = ctx.now
-        self.phi = rheology.phase_indicator(now["phi"]) if "phi" in now else 1.0
-        if "fines" in now and mat.mixture_diameter:
-            from .segregation import omega_expression
+        f = ctx.fields
+        self.phi = rheology.phase_indicator(f.phi.now) if f.phi is not None else 1.0
+        if f.fines is not None and mat.mixture_diameter:
             omega = rheology.clamp01(omega_expression(ctx))
             self.diameter = omega * c(mat.fine_diameter) + (1 - omega) * c(mat.coarse_diameter)
         else:
             self.diameter = c(mat.diameter)
         self.rho = rheology.mixture_density(self.phi, self.rho_g, self.rho_a)           # (P1)
-        u = now["u"]
+        u = f.u.now
         self.D = ops.strain(u)
         # An imposed shear rate (a verification column sheared uniformly, no flow solve) replaces D(u)'s.
-        self.shear = now["shear_rate"] if "shear_rate" in now else rheology.shear_rate(self.D, self.shear_floor)
-        if "theta" in now:
-            self.theta = now["theta"]
+        self.shear = f.shear_rate.now if f.shear_rate is not None else rheology.shear_rate(self.D, self.shear_floor)
+        if f.theta is not None:
+            self.theta = f.theta.now
         else:
             self.theta = c(rh.theta_initial)
         p_s = self.p_floor
         band = rh.interface_pressure_band * case.physics.interface_params.thickness
-        if "phi" in now and rh.law != "artoni_theta" and band > mat.diameter:
+        if f.phi is not None and rh.law != "artoni_theta" and band > mat.diameter:
             # The band's pressure is unresolved below its weight: where the band is thicker than a grain
             # the floor rises to the band's weight.
             p_s = p_s + c(mat.density * case.physics.gravity * (band - mat.diameter)) * (1 - self.phi)
-        self.p_plus = rheology.positive_part(now["p"], p_s) if "p" in now else None
+        self.p_plus = rheology.positive_part(f.p.now, p_s) if f.p is not None else None
         self.particle_density = c(mat.density / mat.solid_fraction)
         if rh.law in ("mu_I", "nonlocal_fluidity") and self.p_plus is None:
             self.eta_g = None          # these laws need the pressure: no viscosity without the flow block
         elif rh.law == "nonlocal_fluidity":
-            eta = fluidity.viscosity(now["fluidity"], self.p_plus, self.shear_floor, self.eta_max)  # (F1)
+            eta = fluidity.viscosity(f.fluidity.now, self.p_plus, self.shear_floor, self.eta_max)  # (F1)
             self.eta_g = self.eta_min + self.damped_derivative(eta)
         elif rh.law == "mu_I":
             eta = mu_of_I.viscosity(self.shear, self.p_plus, self.diameter, self.particle_density, rh,
@@ -67,9 +67,9 @@ class Mixture:
         # Closed tumblers: the weight of the air pressure relief (flow.py): 1 in pure air (phi < phi_r),
         # 0 where there is granular material.
         self.air_relief = None
-        if case.is_tumbler and "phi" in now:
+        if case.is_tumbler and f.phi is not None:
             phi_r = c(mat.air_relief_fraction)
-            self.air_relief = 1 - rheology.phase_indicator(now["phi"] / phi_r)
+            self.air_relief = 1 - rheology.phase_indicator(f.phi.now / phi_r)
 
     def damped_derivative(self, expr):
         """expr with its derivative scaled by alpha = solver.viscosity_derivative in Newton's Jacobian, its

@@ -1,9 +1,10 @@
-"""Join the active physics blocks into one mixed space, one residual, one Jacobian.
+"""Join the active physics blocks (physics/block.py) into one mixed space, one residual, one Jacobian.
 
-Fields: u (P2 vector) and p (P1) for `flow`, theta (P1) for `temperature`, the granular fluidity g (P1,
-"fluidity") for `fluidity`, phi (P1) for `interface`,
-c = phi omega, the fines volume fraction (P1), for `segregation` (omega = c/phi is derived). A field that is not solved for is either imposed (a given UFL expression
-or Function, used by verification tests) or absent (phi = 1, theta = theta_initial)."""
+Each block brings its fields: u (P2 vector) and p (P1) for `flow`, theta (P1) for `temperature`, the granular
+fluidity g (P1) for `fluidity`, phi (P1) for `interface`, c = phi omega, the fines volume fraction (P1), for
+`segregation` (omega = c/phi is derived). A field that is not solved for is either imposed (a given UFL
+expression or Function, used by verification tests) or absent (phi = 1, theta = theta_initial): the blocks
+see them through ctx.fields (physics/state.py)."""
 from __future__ import annotations
 
 import math
@@ -17,25 +18,22 @@ from petsc4py import PETSc
 
 from .. import frames
 from .. import stages
-from . import flow, fluidity, interface, temperature
+from . import flow
+from .block import Block
 from .context import Context, Scales, TimeDerivative
+from .flow import Flow
+from .fluidity import Fluidity
+from .interface import Interface
+from .segregation import Segregation
+from .state import Field, Fields
+from .temperature import Temperature
 from .mixture import Mixture
 from .operators import Operators
 from .feed import FeedSource
 from .outlet import mean_cylinder_velocity, outflow_velocity, outlet_profile
 
-BLOCK_FIELDS = {"flow": ["u", "p"], "temperature": ["theta"], "fluidity": ["fluidity"], "interface": ["phi"],
-                "segregation": ["fines"]}
-
-
-def active_blocks(case) -> List[str]:
-    return [b for b in BLOCK_FIELDS if case.physics[b]]
-
-
-def _element(name: str, cell):
-    if name == "u":
-        return ufl.VectorElement("Lagrange", cell, 2)
-    return ufl.FiniteElement("Lagrange", cell, 1)
+# Every equation block, in the order of the mixed space; a case switches each on by physics.<name>
+BLOCKS: List[Block] = [Flow(), Temperature(), Fluidity(), Interface(), Segregation()]
 
 
 def scene_scales(case, outline) -> Scales:
@@ -62,10 +60,12 @@ class Model:
         mesh = scene.mesh
         self.mesh = mesh
         imposed = dict(imposed or {})
-        self.blocks = [b for b in active_blocks(case) if not all(f in imposed for f in BLOCK_FIELDS[b])]
-        self.fields = [f for b in self.blocks for f in BLOCK_FIELDS[b]]
+        # the case's blocks, but for those whose fields are all imposed
+        self.blocks = [b for b in BLOCKS if case.physics[b.name] and not all(f.name in imposed for f in b.fields)]
+        specs = [f for b in self.blocks for f in b.fields]
+        self.fields = [f.name for f in specs]
         cell = mesh.ufl_cell()
-        elements = [_element(f, cell) for f in self.fields]
+        elements = [f.element(cell) for f in specs]
         self.W = fem.FunctionSpace(mesh, elements[0] if len(elements) == 1 else ufl.MixedElement(elements))
         self.w, self.w_n, self.w_nm1 = (fem.Function(self.W, name=n) for n in ("w", "w_n", "w_nm1"))
         self.index = {f: i for i, f in enumerate(self.fields)}
@@ -90,12 +90,12 @@ class Model:
         else:
             now, prev, older = ufl.split(self.w), ufl.split(self.w_n), ufl.split(self.w_nm1)
             tests = ufl.TestFunctions(self.W)
+        ctx.fields = Fields()
         for f, a, b, c, t in zip(self.fields, now, prev, older, tests):
-            ctx.now[f], ctx.prev[f], ctx.older[f], ctx.tests[f] = a, b, c, t
-            ctx.unknown.add(f)
+            ctx.fields.set(f, Field(a, b, c, t))
         for f, value in imposed.items():
             # a value, or (now, previous, older) when the imposed field has a history (split coupling)
-            ctx.now[f], ctx.prev[f], ctx.older[f] = value if isinstance(value, tuple) else (value,) * 3
+            ctx.fields.set(f, Field(*value) if isinstance(value, tuple) else Field(value, value, value))
         self.mixture = Mixture(ctx)
         self.schedule = stages.schedule(case, scene.outline)
         if self.schedule.feeds:
@@ -103,24 +103,15 @@ class Model:
 
         F = 0
         self.bcs = []
-        if "flow" in self.blocks:
-            F += flow.residual(ctx, self.mixture)
-            self.bcs += flow.dirichlet_conditions(ctx, self.W, self.index["u"])
-        if "temperature" in self.blocks:
-            F += temperature.residual(ctx, self.mixture)
-        if "fluidity" in self.blocks:
-            F += fluidity.residual(ctx, self.mixture)
-        if "interface" in self.blocks:
-            F += interface.residual(ctx, self.mixture)
-        if "segregation" in self.blocks:
-            from . import segregation
-            F += segregation.residual(ctx, self.mixture)
+        for block in self.blocks:
+            F += block.residual(ctx, self.mixture)
+            self.bcs += block.dirichlet_conditions(ctx, self.W, self.index)
         if extra is not None:
             F += extra(ctx)
         self.F = F
         self.time_hooks = []      # callables t -> None, run by set_time (time-dependent imposed data)
         self._stage_bcs = flow.stage_conditions(ctx, self.W, self.index["u"]) \
-            if "flow" in self.blocks and self.schedule.names != ["discharge"] else {}
+            if "u" in self.index and self.schedule.names != ["discharge"] else {}
         if ctx.feed is not None or self._stage_bcs:
             self.time_hooks.append(self.set_stage)
         if ctx.outlet_velocity is not None:
@@ -146,10 +137,7 @@ class Model:
     # -- access to the fields of a state ------------------------------------------------------------
     def field_scales(self) -> Dict[str, float]:
         """The scale of each field's values (Newton's update criterion, the step's error estimate)."""
-        sc = self.ctx.scales
-        scales = {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length, "theta": self.case.material.theta_star,
-                  "phi": 1.0, "fines": 1.0, "fluidity": sc.velocity / sc.length}
-        return {f: scales[f] for f in self.fields}
+        return {f: s for b in self.blocks for f, s in b.value_scales(self.ctx).items()}
 
     def space(self, field: str):
         return self._collapsed[field][0]
@@ -180,24 +168,13 @@ class Model:
 
     # -- initial state ------------------------------------------------------------------------------
     def initial_state(self) -> None:
-        """u = 0, hydrostatic p below the fill, theta = theta_0, phi from the fill level, omega = omega_0."""
-        case, outline = self.case, self.scene.outline
-        g, rho = case.physics.gravity, case.material.density
+        """Each block's initial values (at rest, hydrostatic p below the fill, theta_0, phi from the fill level,
+        omega_0), at every time level."""
         # a silo filled by its fill stage starts empty (all air): the level below everything
-        level = -math.inf if self.schedule.feeds else outline.fill_level
-        values = {
-            "u": lambda x: np.zeros((2, x.shape[1])),
-            "p": lambda x: rho * g * np.maximum(level - x[1], 0.0),
-            "theta": lambda x: np.full(x.shape[1], case.physics.rheology.theta_initial),
-            "fluidity": lambda x: np.zeros(x.shape[1]),                # at rest
-            "phi": interface.initial_profile(level, interface.thickness(case)),
-        }
-        omega0 = case.physics.segregation_params.omega0
-        if "phi" in self.fields:
-            phi0 = values["phi"]
-            values["fines"] = lambda x: omega0 * phi0(x)          # c = phi omega0: no fines in the air
-        else:
-            values["fines"] = lambda x: np.full(x.shape[1], omega0)
+        level = -math.inf if self.schedule.feeds else self.scene.outline.fill_level
+        values = {}
+        for block in self.blocks:
+            values.update(block.initial_values(self.case, level, self.fields))
         for f in self.fields:
             self.assign(f, values[f], self.w_n)
         self.w_n.x.scatter_forward()
@@ -225,9 +202,9 @@ class Model:
         (the split coupling's fines model is given the flow model's phi)."""
         own = "phi" in self.index
         if not hasattr(self, "_phi_coords"):        # the mesh does not move: tabulated once
-            V = self.space("phi") if own else self.ctx.prev["phi"].function_space
+            V = self.space("phi") if own else self.ctx.fields.phi.prev.function_space
             self._phi_coords = V.tabulate_dof_coordinates()
-        values = self.w_n.x.array[self.dofs("phi")] if own else self.ctx.prev["phi"].x.array
+        values = self.w_n.x.array[self.dofs("phi")] if own else self.ctx.fields.phi.prev.x.array
         return values, self._phi_coords
 
     def at_iterate(self) -> None:

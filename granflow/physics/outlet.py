@@ -43,7 +43,7 @@ def outflow_velocity(ctx):
     """u.n on the outlet as the transport sees it: a free orifice (outlet_mode free) may draw air in, and
     what enters carries no grains (phi = c = 0), so the outflow is max(u.n, 0); an imposed outlet only
     discharges, u.n >= 0."""
-    un = ufl.dot(ctx.now["u"], ufl.FacetNormal(ctx.mesh))
+    un = ufl.dot(ctx.fields.u.now, ufl.FacetNormal(ctx.mesh))
     return ufl.max_value(un, 0.0) if ctx.case.operation.outlet_mode == "free" else un
 
 

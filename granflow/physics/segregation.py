@@ -12,11 +12,13 @@ only by the outlet flux in a silo. With no interface (phi = 1), c = omega.
 """
 from __future__ import annotations
 
+import numpy as np
 import ufl
 
 from ..closures import rheology
 from ..closures.percolation import percolation_velocity
 from . import interface
+from .block import Block, FieldSpec
 from .outlet import outflow_velocity
 from .operators import crosswind_diffusion, streamline_diffusion
 
@@ -29,17 +31,17 @@ def fines_fraction(c, phi, floor):
 
 def omega_expression(ctx):
     """omega at the state the model holds (for the rheology, output and admissibility)."""
-    c = ctx.now["fines"]
-    if "phi" not in ctx.now:
+    c = ctx.fields.fines.now
+    if ctx.fields.phi is None:
         return c
-    return fines_fraction(c, rheology.clamp01(ctx.now["phi"]), ctx.const(ctx.case.physics.segregation_params.phase_floor))
+    return fines_fraction(c, rheology.clamp01(ctx.fields.phi.now), ctx.const(ctx.case.physics.segregation_params.phase_floor))
 
 
 def residual(ctx, mix):
     case = ctx.case
     mat, seg = case.material, case.physics.segregation_params
-    c, s = ctx.now["fines"], ctx.tests["fines"]
-    u = ctx.now["u"]
+    c, s = ctx.fields.fines.now, ctx.fields.fines.test
+    u = ctx.fields.u.now
     w = ctx.ops.weight
     omega = omega_expression(ctx)
     g_hat = ctx.down
@@ -47,7 +49,7 @@ def residual(ctx, mix):
                                case.physics.gravity, seg.percolation, pressure=mix.p_plus,
                                particle_density=mix.particle_density)
     flux = u * c + mix.phi * omega * v_s * g_hat                                         # (S2)
-    if "phi" in ctx.now and ctx.case.physics.interface:     # the level set's own operator moves phi
+    if ctx.fields.phi is not None and ctx.case.physics.interface:     # the level set's own operator moves phi
         flux += interface.reinitialisation_flux(ctx, c) + omega * interface.escape_flux(ctx)
     # Diffusion: the constant D_omega plus the physical, shear-driven C_D |gamma_dot| d^2 (S3)
     D = ctx.const(seg.diffusivity) + ctx.const(seg.shear_diffusion) * mix.shear * mix.diameter ** 2
@@ -61,9 +63,9 @@ def residual(ctx, mix):
     D_upwind += ctx.const(seg.crosswind_factor) * crosswind_diffusion(ctx, u)
     # Diffusion of the fraction, phi grad omega = grad c - omega grad phi: none across an interface at
     # uniform omega (a flux on grad c bled fines into the air and bent omega in the interface).
-    grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.now["phi"]) if "phi" in ctx.now else ufl.grad(c)
+    grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.fields.phi.now) if ctx.fields.phi is not None else ufl.grad(c)
     diffusive_flux = D * grad_omega_phi + ufl.dot(D_upwind, grad_omega_phi)
-    F = (ctx.ddt(c, ctx.prev["fines"], ctx.older["fines"]) * s
+    F = (ctx.ddt(c, ctx.fields.fines.prev, ctx.fields.fines.older) * s
          - ufl.dot(flux, ufl.grad(s))
          + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)
     if ctx.has_boundary("outlet"):
@@ -71,3 +73,24 @@ def residual(ctx, mix):
     if ctx.feed is not None:               # the feed's fines: omega_feed S (physics/feed.py)
         F -= ctx.const(case.operation.fill_omega) * ctx.feed.rate * s * w * ctx.dx            # (S1f)
     return (ctx.scales.length / ctx.scales.velocity) * F
+
+
+class Segregation(Block):
+    """The fines volume fraction c = phi omega (P1)."""
+
+    name = "segregation"
+    fields = (FieldSpec("fines"),)
+
+    def residual(self, ctx, mix):
+        return residual(ctx, mix)
+
+    def value_scales(self, ctx):
+        return {"fines": 1.0}
+
+    def initial_values(self, case, level, solved):
+        """A well-mixed bed, omega = omega0: c = phi omega0 (no fines in the air) with a level set."""
+        omega0 = case.physics.segregation_params.omega0
+        if "phi" in solved:
+            phi0 = interface.initial_profile(level, interface.thickness(case))
+            return {"fines": lambda x: omega0 * phi0(x)}
+        return {"fines": lambda x: np.full(x.shape[1], omega0)}

@@ -9,21 +9,23 @@ theta mass, lumped at the vertices: a sink proportional to theta cannot drive th
 (docs/solver-notes.md). Walls and the open top are insulated (natural condition)."""
 from __future__ import annotations
 
+import numpy as np
 import ufl
 
+from .block import Block, FieldSpec
 from .operators import regularised_speed, streamline_diffusion
 
 
 def residual(ctx, mix):
     ops = ctx.ops
-    theta, s = ctx.now["theta"], ctx.tests["theta"]
-    theta_n = ctx.prev["theta"]
-    u = ctx.now["u"]
+    theta, s = ctx.fields.theta.now, ctx.fields.theta.test
+    theta_n = ctx.fields.theta.prev
+    u = ctx.fields.u.now
     w = ops.weight
     rho = mix.rho
     theta_ref = ufl.max_value(theta_n, mix.theta_min)
     capacity = ctx.const(ctx.case.physics.rheology.theta_inertia) * 1.5 * rho      # c_theta (3/2) rho (T1c)
-    storage = capacity * ctx.ddt(theta, theta_n, ctx.older["theta"]) * s * w * ctx.dx_lumped
+    storage = capacity * ctx.ddt(theta, theta_n, ctx.fields.theta.older) * s * w * ctx.dx_lumped
     transport = capacity * ufl.dot(u, ufl.grad(theta)) * s * w * ctx.dx
     conduction = mix.conductivity * ufl.dot(ufl.grad(theta), ufl.grad(s)) * w * ctx.dx
     # Streamline upwinding of the transport, scaled by xi = Pe/sqrt(9 + Pe^2) of the cell Peclet number
@@ -38,3 +40,20 @@ def residual(ctx, mix):
     F = storage + transport + upwind + conduction - production + dissipation                  # (T1)
     sc = ctx.scales
     return (1.0 / (ctx.case.material.friction * sc.density * sc.gravity * sc.velocity)) * F
+
+
+class Temperature(Block):
+    """The granular temperature theta (P1) of the thesis's law (artoni_theta)."""
+
+    name = "temperature"
+    fields = (FieldSpec("theta"),)
+
+    def residual(self, ctx, mix):
+        return residual(ctx, mix)
+
+    def value_scales(self, ctx):
+        return {"theta": ctx.case.material.theta_star}
+
+    def initial_values(self, case, level, solved):
+        theta0 = case.physics.rheology.theta_initial
+        return {"theta": lambda x: np.full(x.shape[1], theta0)}
