@@ -4,7 +4,8 @@ This module is the single source of truth for parameters. `case.py` validates YA
 physics modules read values from the resolved Case, and `granflow schema --markdown` generates the
 case reference (docs/case-reference.md) from it, so documentation cannot drift from the code.
 
-Where a default is not from the thesis, its `source` says "assumption" and why.
+Where a default is not from the thesis, its `source` says "assumption" and why; where it was set by
+measuring, the measurement is in docs/calibration.md, which the source names.
 """
 from __future__ import annotations
 
@@ -268,26 +269,15 @@ RHEOLOGY: Dict[str, Param] = {
                             gt=0, source="Henann & Kamrin (2013), glass beads"),
     "yield_smoothing": F(1.0e-2, "-", "nonlocal_fluidity: |mu - mu_s| and (mu - mu_s)+ of F1 are smoothed over this "
                          "width of the stress ratio (their kinks at yield stall Newton)", gt=0,
-                         source="measured (thesis drum, 6 mm, from rest): at 1e-3 Newton stalled at t = 0.80 s with "
-                                "the residual at its round-off floor (the static bed's stress ratio, eta_max "
-                                "|gamma_dot|/p, is round-off at the 1e-3 level there) and dt fell to dt_min; at 1e-2 "
-                                "2 s ran in 97 steps"),
+                         source="measured: 1e-3 stalled Newton on the thesis drum, 1e-2 ran "
+                                "(docs/calibration.md#physics-rheology-yield-smoothing)"),
     "interface_pressure_band": F(None, "-", "mu_I and nonlocal_fluidity: where the diffuse interface's band b eps_phi "
                                  "(b this) is thicker than a grain, the pressure floor p_s in it grows to the band's "
                                  "weight, by rho_g |g| (b eps_phi - d) (1 - phi_s(phi)): the mesh does not resolve "
                                  "the band's pressure; 0 = the grain layer's floor everywhere; null = 2 in tumblers, "
                                  "in silos 2 for nonlocal_fluidity and 0 for mu_I", ge=0, optional=True,
-                                 source="measured, mu_I from rest: thesis drum (6 mm) with 0, the band's fringe, a "
-                                        "Coulomb material at p+ ~ p_s/2 a little heavier than air, flowed at ~g (0.3 "
-                                        "m/s at 0.04 s; the closed drum's surface tilts against the rotating "
-                                        "gravity) and the step failed at 0.085 s; 1 (44 Pa) still ran away, 2 (88 Pa) "
-                                        "held (as the grain-thick excess, 75 Pa: thesis drum and SDC 1 s with both "
-                                        "laws); the DEM drum's band is a grain thick, no change there (the full "
-                                        "band's weight had made its surface 33 % slower); silos: mu_I on the funnel "
-                                        "silo's first second took 40 steps with 0, 661 (90 rejected) with 2 (Newton "
-                                        "2-cycles at the wall's contact line); nonlocal_fluidity: the tall mass-flow "
-                                        "silo failed at 0.011 s with 0 (its free surface's fluidity) and ran 1 s in 40 "
-                                        "steps with 2"),
+                                 source="measured: 0 and 1 ran away in the thesis drum, 2 held; silos with mu_I 0 "
+                                        "(docs/calibration.md#physics-rheology-interface-pressure-band)"),
     "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
                               source="Barker & Gray (2017)"),
     "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "
@@ -313,8 +303,8 @@ RHEOLOGY: Dict[str, Param] = {
                              "1.2 rad/s", ge=0,
                              source="assumption: the segregation block's factor (benchmarks/segregation_shocks)"),
     "theta_initial": F(1.2, "m^2/s^2", "initial granular temperature theta_0", gt=0,
-                       source="assumption: the flowing theta of model.md; from a cold bed (0.3) the eta_max cap "
-                              "holds production near zero and the drum did not yield in 4 s (measured)"),
+                       source="assumption: the flowing theta of model.md (a cold bed did not yield, measured) "
+                              "(docs/calibration.md#physics-rheology-theta-initial)"),
     "theta_inertia": F(1.0, "-", "c_theta of T1c: multiplies the theta storage and transport c_theta (3/2) rho "
                        "(d theta/dt + u.grad theta), i.e. the theta relaxation time; 1 = model.md's T1", gt=0,
                        source="model.md (T1); the tumbler cases use 0.1, measured: docs/model.md (T1c)"),
@@ -355,12 +345,11 @@ SEGREGATION: Dict[str, Param] = {
                          source="Fan et al. 2014 (J. Fluid Mech. 741): D = 0.042 gamma_dot d^2"),
     "upwind_factor": F(0.5, "-", "streamline-upwind diffusion c h (u u/|u| + v_s g g) along the transport "
                        "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
-                       source="benchmarks/segregation_shocks: 0.5 at Courant <= 1 is the smallest bounded "
-                              "error per second (0.25 overshoots, 1 doubles the error)"),
+                       source="benchmarks/segregation_shocks.py: the smallest bounded error per second "
+                              "(docs/calibration.md#physics-segregation-params-upwind-factor)"),
     "crosswind_factor": F(0.1, "-", "crosswind diffusion c_cw h |u| (I - u u/|u|^2) of the fines (0 = none)",
-                          ge=0, source="measured (default funnel silo): without it omega undershot to -0.05 at the "
-                                       "outlet at 68 % discharged; 0.03 gave -0.0496, 0.1 -0.02; the samples' "
-                                       "curve moved by NRMSE 0.2 % (0 vs 0.03) and 0.5 % (0.03 vs 0.1)"),
+                          ge=0, source="measured: without it omega undershot to -0.05 at a funnel outlet "
+                                       "(docs/calibration.md#physics-segregation-params-crosswind-factor)"),
     "phase_floor": F(0.05, "-", "omega = c/sqrt(phi^2 + floor^2), clamped to [0, 1], from the fines volume "
                      "fraction c (0.1 % low where granular)", gt=0,
                      source="assumption: 1e-3 let noise in the air's c blow up (measured)"),
@@ -413,8 +402,8 @@ OPERATION: Dict[str, Param] = {
                                  "pure plug's jump at the outlet-wall corner piled phi up to 1.9 there", gt=0,
                                  source="assumption: measured with k = infinity (plug)"),
     "outlet_ramp": F(0.5, "s", "silos: the outlet speed rises linearly to its value over this time", ge=0,
-                     source="measured: with 0.05 s the default funnel mesh stalled at the start (the outlet "
-                            "drives a still rigid bed); 0.5 s is short against the discharge"),
+                     source="measured: 0.05 s stalled the default funnel silo's start "
+                            "(docs/calibration.md#operation-outlet-ramp)"),
     "stages": Param("list", ["discharge"], "-", "silos: the run's stages, in this order: fill (the silo starts "
                     "empty; grains are fed at fill_rate onto the heap under the feed point, the outlet closed, until "
                     "the fed volume equals the bed below scene.geometry.fill_level), rest (rest_time with the "
@@ -434,8 +423,8 @@ OPERATION: Dict[str, Param] = {
                        le=1),
     "stall_fraction": F(0.02, "-", "silos: stop when, after the ramp, the granular outflow falls below this "
                         "fraction of the discharge rate (the imposed outlet then draws only air)", ge=0, lt=1,
-                        source="measured: the default funnel silo's outflow fell to 2 % at 89.7 % discharged "
-                               "and to 0.3 % at 90 %; 20 s later an air jet ran away at the hopper wall"),
+                        source="measured: the default funnel silo's outflow ends near 90 % discharged "
+                               "(docs/calibration.md#operation-stall-fraction)"),
 }
 
 TIME: Dict[str, Param] = {
@@ -483,13 +472,11 @@ SOLVER: Dict[str, Any] = {
     "coupling": S("split", "monolithic: one SNES for all active blocks; split: the flow blocks, then "
                   "the segregation block (c lagged in the flow step), each with its own SNES",
                   choices=("monolithic", "split"),
-                  source="benchmarks/segregation_coupling.py: split 1.55x faster on the segregation drum and "
-                         "1.19x on the funnel silo, outlet curve within NRMSE 3e-5 of monolithic, fines "
-                         "balance 2.3e-7 (monolithic 4.2e-7)"),
+                  source="benchmarks/segregation_coupling.py: split faster at the same outlet curve "
+                         "(docs/calibration.md#solver-coupling)"),
     "nitsche_penalty": F(1000.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0,
-                         source="measured: with 20 the wall leaked where a silo's outlet flow turns (eta ~ 10 Pa s "
-                                "under p ~ 5 kPa), phi fell to 0.8 at the outlet corner and Newton stalled at "
-                                "t = 0.16 s; 1000 keeps phi = 1 there"),
+                         source="measured: 20 let a silo's wall leak where the outlet flow turns "
+                                "(docs/calibration.md#solver-nitsche-penalty)"),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "theta_floor": F(-0.5, "m^2/s^2", "a step whose theta falls below this where granular is rejected: the "
@@ -499,22 +486,18 @@ SOLVER: Dict[str, Any] = {
                             "rejected", gt=0),
     "fines_volume_bound": F(0.5, "-", "a step whose fines volume fraction c = phi omega leaves [-bound, 1 + bound] "
                             "anywhere is rejected (a blow-up); the interface's small undershoots are reported", gt=0,
-                            source="assumption: a silo's interface reaching the outlet undershot c to -0.05 "
-                                   "while the bed stayed bounded (measured)"),
+                            source="assumption: an interface at the outlet undershot c to -0.05 (measured) "
+                                   "(docs/calibration.md#solver-fines-volume-bound)"),
     "predictor": B(True, "start Newton from the linear extrapolation of the last two steps"),
     "min_iterations": I(1, "-", "Newton iterations every step takes even when the predictor already meets "
                         "atol", ge=0,
-                        source="measured (coarse funnel silo to 91 %): with 0 the balances closed to 6.6e-4 "
-                               "(granular) and 6.0e-4 (fines), accepted predictors leaving their residual; with 1 "
-                               "to 1.5e-9 and 1.3e-7 for 12 % more wall time"),
+                        source="measured: with 0 a silo's balances closed to 6e-4 only, with 1 to 1e-7 "
+                               "(docs/calibration.md#solver-min-iterations)"),
     "viscosity_derivative": F(1.0, "-", "mu_I and nonlocal_fluidity: the fraction alpha of the granular viscosity's "
                               "derivative kept in Newton's Jacobian (1 = Newton; 0 = Picard for the viscosity, "
                               "eta D(du) only); the residual, hence the solution, is the same", ge=0, le=1,
-                              source="measured: mu_I, eccentric hopper at 8 mm to 0.6 s: 18 failed steps at 1 "
-                                     "(Newton 2-cycles at the free surface), 2 at 0.9 (490 steps against 379), 0.5 and "
-                                     "0 converge linearly and crawl; nonlocal_fluidity, thesis ADC: fails at t = 0.033 s "
-                                     "at 1, runs 0.3 s at 0.9 (as a retry value only it did not help), but the DEM silo "
-                                     "takes 212 steps for its first second at 0.9 against 121 at 1: default 1"),
+                              source="measured: 1 best on the DEM silo; 0.9 helps the ADC and mu_I hoppers as a retry "
+                                     "(docs/calibration.md#solver-viscosity-derivative)"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),

@@ -9,9 +9,8 @@ edge on the heap's top under the feed, y_heap, the highest point within the feed
 HEAP_PHI, below the source's middle (the floor of an empty silo). S0 makes its volume integral the feed
 rate, Q / L (planar, L the planar depth) or Q (axisymmetric, with 2 pi r). It enters the level set (S)
 and the fines (omega_feed S), not the continuity: the grains it makes replace air at rest and fall onto
-the heap (as a volume source, div u = S, it pushed its own grains up in a rising column, measured). The
-stream's fall from a real inlet is not modelled: at eps_phi = h/2 the thinning stream is not resolved,
-landed as a phi ~ 1/2 mush that splashed up the walls, and Newton failed (measured, 0.33 s). Placed from
+the heap. The stream's fall from a real inlet is not modelled (docs/model.md, L1f, says why neither a
+volume source in the continuity nor an inflow through the top is used). Placed from
 the last accepted state before each step (a time hook), S0 and y_f are fixed during the step's Newton
 iterations; outside the fill S0 = 0. Known limit (docs/model.md): S does not stop where its grains cannot
 leave (phi reached 2 in a closed hopper apex).
@@ -30,7 +29,7 @@ from .outlet import volume_depth
 
 HEIGHT_CELLS = 4.0              # the source's height h_f in bulk mesh sizes
 HEAP_PHI = 0.9                  # the heap is where phi >= this: the falling grains under the source are not
-                                # (with 1/2 the source climbed on its own falling grains, measured)
+                                # (at 1/2 the source would count them and climb on them)
 
 
 class FeedSource:
@@ -62,8 +61,8 @@ class FeedSource:
     def heap_top(self, phi_values: np.ndarray, coords: np.ndarray) -> float:
         """The highest point with phi >= HEAP_PHI within the feed's width and below the source's middle (the
         floor if there is none), over ranks: the grains the source has just made are not yet the heap, and
-        counting them lifted the source by its own height every step (measured: a column rose from the
-        floor in 0.05 s); so the source climbs at most half its height per step, as the heap reaches it."""
+        counting them would lift the source by its own height every step; so the source climbs at most half
+        its height per step, as the heap reaches it."""
         under = (np.abs(coords[:, 0] - self.centre) <= self.half_width) & (phi_values >= HEAP_PHI) \
             & (coords[:, 1] < float(self.y_f.value))
         local = float(coords[under, 1].max()) if under.any() else -math.inf

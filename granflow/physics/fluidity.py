@@ -5,9 +5,9 @@ I = 0, so the local limit g = g_loc is the linearised mu(I) law), and eta_g = p+
 cooperativity length xi = A d/sqrt(|mu - mu_s|) spreads flow into regions below yield (creep, wall-
 distance effects). Solved as a steady constraint inside each step (quasi-static g), with zero flux at
 every boundary (natural). |mu - mu_s| and (.)+ are smoothed over physics.rheology.yield_smoothing. The
-reaction term carries the phase weight: in the air only the diffusion acts, so g there is the harmonic extension of the bed's and the
-free surface is close to the papers' zero-flux surface (measured on the 4 mm DEM drum: the same
-measures as with the reaction everywhere, in 44 s instead of 72 s, 3 rejected steps instead of 10)."""
+reaction term carries the phase weight: in the air only the diffusion acts, so g there is the harmonic
+extension of the bed's and the free surface is close to the papers' zero-flux surface (docs/calibration.md
+has the measurement behind this choice)."""
 from __future__ import annotations
 
 import numpy as np
