@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Dict, Optional
 
 import numpy as np
+import ufl
 from dolfinx import fem
 from mpi4py import MPI
 from dolfinx.fem.petsc import (apply_lifting, assemble_matrix, assemble_vector, create_matrix,
@@ -92,7 +93,6 @@ class NonlinearSolver:
         # Convergence on the RMS residual density: the 2-norm over sqrt(N) divided by the mean cell
         # measure. Each block's residual is already dimensionless (divided by its load scale), so `atol`
         # is the same fraction of the load for every block and on every mesh.
-        import ufl
         area = comm.allreduce(fem.assemble_scalar(fem.form(1.0 * ufl.dx(domain=model.mesh))), op=MPI.SUM)
         cells = comm.allreduce(model.mesh.topology.index_map(model.mesh.topology.dim).size_local, op=MPI.SUM)
         n = self.b.getSize()

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from .case import CaseError, load_case
 from .geometry import check_mesh_size
 from .output import json_text
@@ -118,8 +120,6 @@ def row_of(member: Member) -> Dict[str, object]:
 
 def power_law(x: Sequence[float], y: Sequence[float]) -> Optional[Dict[str, float]]:
     """Least-squares fit y = a x^b in log-log (needs two or more positive points)."""
-    import numpy as np
-
     pts = [(a, b) for a, b in zip(x, y) if a is not None and b is not None and a > 0 and b > 0]
     if len(pts) < 2:
         return None
@@ -165,8 +165,6 @@ def active_depth_scaling(depth, speed_key: str, out: Path) -> Dict[str, object]:
     """Mid-chord active depth against rotation speed: the fitted power law h ~ omega^n, and h/d against
     the filled drum's flow-rate number Q' (eq. 3.2, 3.6) beside the MiDi h/d ~ Q'^(1/2) (eq. 3.1) and
     the Felix et al. h ~ omega^0.25 the thesis uses for this drum, each with its prefactor fitted."""
-    import numpy as np
-
     from .postprocess.tumbler import flow_rate_number, segmental_angle
 
     omegas = [abs(float(r[speed_key])) for _, r in depth]
@@ -188,8 +186,6 @@ def active_depth_scaling(depth, speed_key: str, out: Path) -> Dict[str, object]:
 
 
 def _plot_depth(q, hd, fit, result, out: Path) -> None:
-    import numpy as np
-
     from .postprocess.plots import pyplot, save
 
     q = np.asarray(q)

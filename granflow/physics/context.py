@@ -9,9 +9,11 @@ import numpy as np
 import ufl
 from dolfinx import fem
 from dolfinx import mesh as dmesh
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from ..case import Case
+from ..geometry.shapes import BOUNDARY_IDS
 from .operators import Operators
 from .state import Fields
 
@@ -86,7 +88,6 @@ class Context:
         return ufl.dx(domain=self.mesh, metadata={"quadrature_rule": "vertex", "quadrature_degree": 1})
 
     def ds(self, name: Optional[str] = None):
-        from ..geometry.shapes import BOUNDARY_IDS
         measure = ufl.Measure("ds", domain=self.mesh, subdomain_data=self.facet_tags,
                               metadata={"quadrature_degree": self.quadrature_degree})
         return measure if name is None else measure(BOUNDARY_IDS[name])
@@ -96,7 +97,5 @@ class Context:
                             else np.asarray(value, dtype=PETSc.ScalarType))
 
     def has_boundary(self, name: str) -> bool:
-        from ..geometry.shapes import BOUNDARY_IDS
-        from mpi4py import MPI
         local = int(np.any(self.facet_tags.values == BOUNDARY_IDS[name]))
         return self.mesh.comm.allreduce(local, op=MPI.MAX) > 0

@@ -12,6 +12,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .. import frames
+from ..geometry.shapes import Outline
 from .fields import cell_areas, cell_mean, interpolator, level_segments, rotation_matrix
 
 
@@ -210,8 +211,6 @@ def mixing_potential(active_fraction: float, theta: float, speed: float) -> floa
 def segmental_angle(fill_fraction: float) -> float:
     """The filling's segmental angle alpha of a drum (thesis fig. 3.1), alpha - sin(alpha) = 2 pi f: from
     the level the drum outline finds for the fill, alpha = 2 acos(-level / R)."""
-    from ..geometry.shapes import Outline
-
     return float(2 * np.arccos(-Outline("drum", radius=1.0).level_for_fraction(fill_fraction)))
 
 
