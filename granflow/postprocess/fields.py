@@ -10,6 +10,18 @@ import h5py
 import numpy as np
 
 
+# Where dolfinx's XDMFFile puts the mesh and the functions in its HDF5 file (the layout every reader here
+# goes through): the vertex coordinates, the cells' vertices, and one dataset per function and output time.
+GEOMETRY = "Mesh/mesh/geometry"
+TOPOLOGY = "Mesh/mesh/topology"
+FUNCTIONS = "Function"
+
+
+def function_dataset(name: str, key: str) -> str:
+    """The dataset of function `name` at the output whose key is `key` (its time, as dolfinx writes it)."""
+    return f"{FUNCTIONS}/{name}/{key}"
+
+
 def field_files(run_dir: Path) -> List[Path]:
     """fields.h5 and a resumed run's parts fields_from_<step>.h5, in the order they were written."""
     run_dir = Path(run_dir)
@@ -27,18 +39,18 @@ class FieldSeries:
             raise FileNotFoundError(f"{run_dir}: no fields.h5")
         self.path = files[0]
         with h5py.File(self.path, "r") as h5:
-            self.x = h5["Mesh/mesh/geometry"][:, :2]
-            self.cells = h5["Mesh/mesh/topology"][:].astype(np.int64)
+            self.x = h5[GEOMETRY][:, :2]
+            self.cells = h5[TOPOLOGY][:].astype(np.int64)
         by_time: Dict[float, Tuple[float, Path, str]] = {}
         names: List[str] = []
         for part in files:
             with h5py.File(part, "r") as h5:
-                if part != self.path and not np.array_equal(h5["Mesh/mesh/geometry"][:, :2], self.x):
+                if part != self.path and not np.array_equal(h5[GEOMETRY][:, :2], self.x):
                     raise ValueError(f"{part}: its mesh differs from {self.path.name}'s (resumed on other ranks?)")
-                if "Function" not in h5:
+                if FUNCTIONS not in h5:
                     continue
-                names += [n for n in h5["Function"] if n not in names]
-                for key in h5[f"Function/{next(iter(h5['Function']))}"]:
+                names += [n for n in h5[FUNCTIONS] if n not in names]
+                for key in h5[f"{FUNCTIONS}/{next(iter(h5[FUNCTIONS]))}"]:
                     t = float(key.replace("_", "."))
                     by_time[round(t, 12)] = (t, part, key)
         self.names = names
@@ -51,8 +63,8 @@ class FieldSeries:
         out = {}
         with h5py.File(part, "r") as h5:
             for name in self.names:
-                if name in h5["Function"] and key in h5[f"Function/{name}"]:
-                    v = h5[f"Function/{name}/{key}"][:]
+                if name in h5[FUNCTIONS] and key in h5[f"{FUNCTIONS}/{name}"]:
+                    v = h5[function_dataset(name, key)][:]
                     out[name] = v[:, :2] if v.shape[1] > 1 else v[:, 0]
         return out
 

@@ -7,8 +7,8 @@ tumblers, writes fields_lab.xdmf: the same series in the lab frame (the mesh tur
 pointing down, u_lab in lab axes; the vertex coordinates and u_lab of each time are in fields_lab.h5, the
 scalar fields are read from the run's own files).
 
-The HDF5 layout read here is dolfinx 0.5's: /Mesh/mesh/{geometry,topology} and /Function/<name>/<time
-key> with vertex values (vectors padded to three components).
+The HDF5 layout read here is dolfinx 0.5's, named once in postprocess/fields.py: /Mesh/mesh/{geometry,
+topology} and /Function/<name>/<time key> with vertex values (vectors padded to three components).
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from xml.sax.saxutils import quoteattr
 import h5py
 import numpy as np
 
-from .fields import FieldSeries
+from .fields import FUNCTIONS, GEOMETRY, TOPOLOGY, FieldSeries, function_dataset
 from .tumbler import to_lab
 
 
@@ -58,15 +58,15 @@ def write_views(run_dir: Path, rotation_speed: Optional[float] = None) -> List[P
     try:
         for i, (t, part, key) in enumerate(series):
             with h5py.File(part, "r") as h5:
-                fields = {n: h5[f"Function/{n}/{key}"].shape for n in h5["Function"] if key in h5[f"Function/{n}"]}
-                topo, geom = h5["Mesh/mesh/topology"].shape, h5["Mesh/mesh/geometry"].shape
-                attrs = "".join(_attribute(n, s, f"{part.name}:/Function/{n}/{key}") for n, s in sorted(fields.items()))
-                grids.append(_grid(t, f"{part.name}:/Mesh/mesh/topology", topo,
-                                   f"{part.name}:/Mesh/mesh/geometry", geom, attrs))
+                fields = {n: h5[function_dataset(n, key)].shape for n in h5[FUNCTIONS] if key in h5[f"{FUNCTIONS}/{n}"]}
+                topo, geom = h5[TOPOLOGY].shape, h5[GEOMETRY].shape
+                attrs = "".join(_attribute(n, s, f"{part.name}:/{function_dataset(n, key)}") for n, s in sorted(fields.items()))
+                grids.append(_grid(t, f"{part.name}:/{TOPOLOGY}", topo,
+                                   f"{part.name}:/{GEOMETRY}", geom, attrs))
                 if lab is None:
                     continue
-                x = h5["Mesh/mesh/geometry"][:, :2]
-                vectors = {n: h5[f"Function/{n}/{key}"][:, :2] for n, s in fields.items() if n == "u_lab"}
+                x = h5[GEOMETRY][:, :2]
+                vectors = {n: h5[function_dataset(n, key)][:, :2] for n, s in fields.items() if n == "u_lab"}
                 xl, vl = to_lab(x, vectors, t, rotation_speed)
                 lab.create_dataset(f"geometry/{i}", data=xl)
                 lab_attrs = ""
@@ -79,8 +79,8 @@ def write_views(run_dir: Path, rotation_speed: Optional[float] = None) -> List[P
                         lab.create_dataset(f"{n}/{i}", data=padded)
                         lab_attrs += _attribute(n, padded.shape, f"{lab_h5.name}:/{n}/{i}")
                     else:
-                        lab_attrs += _attribute(n, s, f"{part.name}:/Function/{n}/{key}")
-                lab_grids.append(_grid(t, f"{part.name}:/Mesh/mesh/topology", topo, f"{lab_h5.name}:/geometry/{i}",
+                        lab_attrs += _attribute(n, s, f"{part.name}:/{function_dataset(n, key)}")
+                lab_grids.append(_grid(t, f"{part.name}:/{TOPOLOGY}", topo, f"{lab_h5.name}:/geometry/{i}",
                                        xl.shape, lab_attrs))
     finally:
         if lab is not None:
