@@ -1,11 +1,15 @@
 """`granflow run` end to end on a coarse drum: outputs, restart, serial against mpirun -n 2."""
 import json
+import math
 
 import h5py
 import numpy as np
 import pytest
 
 from conftest import CASES, run_cli
+
+from granflow.case import load_case
+from granflow.output.table import read_rows
 
 DT = 0.01
 COARSE_DRUM = ["--set", "scene.mesh.size=0.015", "--set", "scene.mesh.surface_size=null",
@@ -123,9 +127,16 @@ def test_drum_yields_and_flows_down_slope(tmp_path):
     # the tumbler report, written at the end of the run
     report = json.loads((out / "report.json").read_text())["averages"]
     assert 0 < report["active_fraction"] < 1 and report["mixing_potential"] > 0
-    assert report["mean_speed"] > 0 and 0 < report["h_over_d_0.5L"] < 100
-    assert (out / "tumbler.csv").is_file() and (out / "profiles.csv").is_file()
-    assert (out / "plots" / "tumbler.png").is_file()
+    # the report's mid-chord depth: its last output's is the one measured above from the fields, and its
+    # average is the mean over the window (the last two revolutions, here the whole run) of tumbler.csv
+    rows = read_rows(out / "tumbler.csv")
+    d = load_case(out / "case.yaml").material.diameter
+    mid = next(p for p in m["profiles"] if p["fraction"] == 0.5)
+    assert float(rows[-1]["h_0.5L"]) == pytest.approx(mid["active_depth"], rel=1e-9)
+    defined = [float(r["h_over_d_0.5L"]) for r in rows if not math.isnan(float(r["h_over_d_0.5L"]))]
+    assert report["h_over_d_0.5L"] == pytest.approx(sum(defined) / len(defined), rel=1e-9)
+    assert float(rows[-1]["h_over_d_0.5L"]) == pytest.approx(mid["active_depth"] / d, rel=1e-9)
+    assert (out / "profiles.csv").is_file() and (out / "plots" / "tumbler.png").is_file()
 
 
 def test_tumbler_report_compares_a_profile_data_file(tmp_path):
