@@ -22,6 +22,7 @@ PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_
 CONCENTRATION_FACTORS = ("one_minus_omega", "critical_fraction")
 OUTLET_MODES = ("rate", "beverloo", "free")
 SAMPLES_MODES = ("fixed_volume", "equal_mass")
+FINES_STABILISATIONS = ("streamline_diffusion", "supg")
 # The PETSc objects a run builds: an option for anything else would be silently ignored (case.py refuses it).
 PETSC_OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_", "fieldsplit_", "sub_")
 RHEOLOGY_LAWS = ("artoni_theta", "mu_I", "nonlocal_fluidity")
@@ -347,6 +348,13 @@ SEGREGATION: Dict[str, Param] = {
                        "directions (0 = plain Galerkin, unstable at high cell Peclet numbers)", ge=0,
                        source="benchmarks/segregation_shocks.py: the smallest bounded error per second "
                               "(docs/calibration.md#physics-segregation-params-upwind-factor)"),
+    "stabilisation": S("streamline_diffusion", "the fines transport's stabilisation: streamline_diffusion adds "
+                       "upwind_factor h (u u/|u| + v_s g g) to D (O(h), also where the solution is smooth); supg "
+                       "is consistent (Brooks & Hughes 1982): the residual of S1 tested by tau a.grad(s), "
+                       "a = u + v_s g_hat, tau = ((2/dt)^2 + (2|a|/h)^2 + (4D/h^2)^2)^(-1/2) (Shakib, Hughes & "
+                       "Johan 1991), zero where the equation is satisfied (upwind_factor then unused)",
+                       choices=FINES_STABILISATIONS, source="streamline_diffusion: the thesis cases' "
+                       "calibrations were made with it"),
     "crosswind_factor": F(0.1, "-", "crosswind diffusion c_cw h |u| (I - u u/|u|^2) of the fines (0 = none)",
                           ge=0, source="measured: without it omega undershot to -0.05 at a funnel outlet "
                                        "(docs/calibration.md#physics-segregation-params-crosswind-factor)"),

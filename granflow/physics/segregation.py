@@ -20,7 +20,7 @@ from ..closures.percolation import percolation_velocity
 from . import interface
 from .block import Block, FieldSpec
 from .outlet import outflow_velocity
-from .operators import crosswind_diffusion, streamline_diffusion
+from .operators import SPEED_FLOOR, crosswind_diffusion, regularised_speed, streamline_diffusion
 
 
 def fines_fraction(c, phi, floor):
@@ -48,19 +48,20 @@ def residual(ctx, mix):
     v_s = percolation_velocity(seg.percolation.law, mix.shear, omega, mat.fine_diameter, mat.coarse_diameter,
                                case.physics.gravity, seg.percolation, pressure=mix.p_plus,
                                particle_density=mix.particle_density)
-    flux = u * c + mix.phi * omega * v_s * g_hat                                         # (S2)
+    transport = u * c + mix.phi * omega * v_s * g_hat                                    # (S2)
+    flux = transport
     if ctx.fields.phi is not None and ctx.case.physics.interface:     # the level set's own operator moves phi
         flux += interface.reinitialisation_flux(ctx, c) + omega * interface.escape_flux(ctx)
     # Diffusion: the constant D_omega plus the physical, shear-driven C_D |gamma_dot| d^2 (S3)
     D = ctx.const(seg.diffusivity) + ctx.const(seg.shear_diffusion) * mix.shear * mix.diameter ** 2
-    # Streamline-upwind diffusion c h (u u/|u| + v_s g g): along the two transport directions only, so
-    # the pattern is not smeared crosswind; it keeps omega bounded at cell Peclet numbers >> 1.
-    c_up = ctx.const(seg.upwind_factor)
-    D_upwind = c_up * (streamline_diffusion(ctx, u)
-                       + ctx.h * mix.phi * v_s * ufl.outer(g_hat, g_hat))
     # Crosswind diffusion c_cw h |u|: across the streamlines, where a front between a fines-rich dead
     # zone and the flowing core meets converging streamlines (a hopper outlet) plain SU undershoots.
-    D_upwind += ctx.const(seg.crosswind_factor) * crosswind_diffusion(ctx, u)
+    D_upwind = ctx.const(seg.crosswind_factor) * crosswind_diffusion(ctx, u)
+    if seg.stabilisation == "streamline_diffusion":
+        # Streamline-upwind diffusion c h (u u/|u| + v_s g g): along the two transport directions only, so
+        # the pattern is not smeared crosswind; it keeps omega bounded at cell Peclet numbers >> 1.
+        D_upwind += ctx.const(seg.upwind_factor) * (streamline_diffusion(ctx, u)
+                                                    + ctx.h * mix.phi * v_s * ufl.outer(g_hat, g_hat))
     # Diffusion of the fraction, phi grad omega = grad c - omega grad phi: none across an interface at
     # uniform omega (a flux on grad c bled fines into the air and bent omega in the interface).
     grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.fields.phi.now) if ctx.fields.phi is not None else ufl.grad(c)
@@ -70,9 +71,33 @@ def residual(ctx, mix):
          + ufl.dot(diffusive_flux, ufl.grad(s))) * w * ctx.dx                            # (S1)
     if ctx.has_boundary("outlet"):
         F += c * outflow_velocity(ctx) * s * w * ctx.ds("outlet")
+    source = 0
     if ctx.feed is not None:               # the feed's fines: omega_feed S (physics/feed.py)
-        F -= ctx.const(case.operation.fill_omega) * ctx.feed.rate * s * w * ctx.dx            # (S1f)
+        source = ctx.const(case.operation.fill_omega) * ctx.feed.rate
+        F -= source * s * w * ctx.dx                                                            # (S1f)
+    if seg.stabilisation == "supg":
+        residual_S1 = ctx.ddt(c, ctx.fields.fines.prev, ctx.fields.fines.older) + ufl.div(transport) - source
+        F += supg_perturbation(ctx, u + mix.phi * v_s * g_hat, D, s) * residual_S1 * w * ctx.dx      # (S1s)
     return (ctx.scales.length / ctx.scales.velocity) * F
+
+
+def supg_perturbation(ctx, a, D, s):
+    """tau a.grad(s), the SUPG test function's perturbation for transport at velocity a with diffusion D:
+    tau = ((2/dt)^2 + (2|a|/h_a)^2 + (4D/h_a^2)^2)^(-1/2) (Shakib, Hughes & Johan 1991), h_a/(2|a|) where
+    the transport dominates; h_a = |a|/sqrt(a.G a) is the cell's length along a, G = K^T K the metric of
+    the map from the unit reference triangle (K its inverse Jacobian), so a long thin cell is measured
+    along the flow, not by its diameter. Tested against the strong residual of S1 it is consistent (Brooks
+    & Hughes 1982): zero where the equation holds. The residual leaves out the second-order terms (zero in
+    P1 but for the variation of D and omega's non-linearity: an O(h^2) inconsistency where the diffusion
+    resolves the profile) and the level set's band operators (the interface only)."""
+    K = ufl.JacobianInverse(ctx.mesh)
+    G = K.T * K
+    floor = ctx.const((SPEED_FLOOR * ctx.scales.velocity) ** 2)
+    # h_a^2, regularised at rest to the cell's mean size 2/tr(G) (for the triangle of unit legs)
+    h2 = (ufl.dot(a, a) + floor) / (ufl.dot(a, G * a) + floor * ufl.tr(G) / 2)
+    speed, dt = regularised_speed(ctx, a), ctx.ddt.dt
+    tau = 1.0 / ufl.sqrt((2.0 / dt) ** 2 + 4.0 * speed ** 2 / h2 + 16.0 * D ** 2 / h2 ** 2)
+    return tau * ufl.dot(a, ufl.grad(s))
 
 
 class Segregation(Block):
