@@ -4,7 +4,7 @@ For each closure, `granflow fit` calibrates its one constant on cases/dem_silo_f
 fluidity, free orifice, 18 equal-mass samples) against the DEM's 18 samples
 (../shared/reference/dem/silo_flat_bottom/samples.csv); then reports the best NRMSE, the funnel signature
 (start >= 1.0, a trough <= 0.85 between 40 and 65 % discharged, end >= 1.1), the cost against LIGGGHTS's
-1611 s, and the ratio of the numerical (streamline-upwind and crosswind) diffusion to the physical one
+1611 s, and the ratios of the numerical (streamline-upwind, crosswind) diffusion to the physical one
 in the flowing core. Writes results/dem_silo_segregation.{csv,json,png}; fits in results/dem_silo_segregation/.
 
     .venv/bin/python benchmarks/dem_silo_segregation.py [--closures thesis_linear schlick_2015]
@@ -35,6 +35,13 @@ CLOSURES = {
     "trewhela_2021": ("physics.segregation_params.percolation.B", (0.05, 1.5),
                       ["physics.segregation_params.percolation.law=trewhela_2021",
                        "physics.segregation_params.shear_diffusion=0.108"]),       # Trewhela et al. 2021's A
+    # the same with the consistent SUPG and no crosswind term: the physical diffusion is the only one left
+    # acting on smooth solutions
+    "trewhela_2021_supg": ("physics.segregation_params.percolation.B", (0.05, 1.5),
+                           ["physics.segregation_params.percolation.law=trewhela_2021",
+                            "physics.segregation_params.shear_diffusion=0.108",
+                            "physics.segregation_params.stabilisation=supg",
+                            "physics.segregation_params.crosswind_factor=0"]),
 }
 
 
@@ -58,17 +65,19 @@ def signature(x, y):
             "funnel_signature": bool(start >= 1.0 and trough <= 0.85 and end >= 1.1)}
 
 
-def diffusion_ratio(folder: Path, at_fraction: float = 0.3):
-    """Median, over the flowing core (phi > 1/2, |u| > 1 cm/s) at the output nearest `at_fraction`
-    discharged, of the numerical diffusion c_up h |u| over the physical C_D |gamma_dot| d^2 (h: the local
-    element size sqrt(2 area), averaged at the vertices)."""
+def diffusion_ratios(folder: Path, at_fraction: float = 0.3):
+    """Medians, over the flowing core (phi > 1/2, |u| > 1 cm/s) at the output nearest `at_fraction`
+    discharged, of the inconsistent numerical diffusions over the physical C_D |gamma_dot| d^2: the
+    streamline-upwind c_up h |u| (none with stabilisation supg, whose term is consistent) and the crosswind
+    c_cw h |u| (h: the local element size sqrt(2 area), averaged at the vertices). (nan, nan) without a
+    physical diffusion."""
     from granflow.case import load_case
     from granflow.postprocess.fields import FieldSeries, cell_areas
 
     case = load_case(folder / "case.yaml")
     seg = case.physics.segregation_params
     if seg.shear_diffusion == 0:
-        return math.nan
+        return math.nan, math.nan
     outlet = read_csv(folder / "outlet.csv")
     t_at = float(np.interp(at_fraction, [r["fraction_discharged"] for r in outlet], [r["t"] for r in outlet]))
     series = FieldSeries(folder)
@@ -84,9 +93,11 @@ def diffusion_ratio(folder: Path, at_fraction: float = 0.3):
     speed = np.linalg.norm(v["u"], axis=1)
     d = v["mean_diameter"] if "mean_diameter" in v else case.material.diameter
     core = (v["phi"] > 0.5) & (speed > 0.01)
-    numerical = seg.upwind_factor * h * speed
+    if not core.any():
+        return math.nan, math.nan
     physical = seg.shear_diffusion * v["shear_rate"] * np.asarray(d) ** 2
-    return float(np.median((numerical / physical)[core])) if core.any() else math.nan
+    streamline = seg.upwind_factor if seg.stabilisation == "streamline_diffusion" else 0.0
+    return tuple(float(np.median((c * h * speed / physical)[core])) for c in (streamline, seg.crosswind_factor))
 
 
 def trials_so_far(folder: Path, key: str, data: Path):
@@ -147,7 +158,8 @@ def main():
         if best:
             summary = json.loads((folder / best["folder"] / "summary.json").read_text())
             row.update(signature(*best["curve"]))
-            row["numerical_over_physical_diffusion"] = diffusion_ratio(folder / best["folder"])
+            row["numerical_over_physical_diffusion"], row["crosswind_over_physical_diffusion"] = \
+                diffusion_ratios(folder / best["folder"])
             row.update({"run_wall_time": summary["wall_time"], "liggghts_wall_time": LIGGGHTS_WALL["silo"],
                         "speed_up": LIGGGHTS_WALL["silo"] / summary["wall_time"],
                         "fraction_discharged": summary.get("fraction_discharged")})

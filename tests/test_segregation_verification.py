@@ -65,7 +65,45 @@ def test_steady_profile_with_diffusion(tmp_path, pe):
         errors.append(logistic_error(col, pe, C))
     orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(len(errors) - 1)]
     print(f"steady Pe={pe:g}: L2 errors {['%.2e' % e for e in errors]}, orders {['%.2f' % o for o in orders]}")
-    assert orders[-1] >= 1.5
+    assert all(o >= 1.5 for o in orders)
+
+
+def test_supg_steady_profile_at_high_peclet(tmp_path):
+    """stabilisation supg at Pe = 100 (cell Peclet numbers S h/2D of 1, 0.5 and 0.25 on 50, 100, 200 cells):
+    the consistent stabilisation converges to the logistic at second order once the profile is resolved
+    (the residual leaves out only P1's vanishing second-order terms: an O(h^2) inconsistency there). On 25
+    cells (cell Peclet 2) SUPG's steady profile under- and overshoots past the admissibility bound at
+    steps above ~0.3 s, and the run crawls (76,000 steps to its end; measured)."""
+    omega0, pe = 0.3, 100.0
+    diffusivity = S * H / pe
+    C = logistic_constant(pe, omega0)
+    errors = []
+    for ny in (50, 100, 200):
+        col = ShearColumn(ny, omega0, diffusivity, t_end=40 * max(H * H / diffusivity, H / S),
+                          dt=0.1 * H / S / ny, run_dir=tmp_path / f"c{ny}", fixed_dt=False, stabilisation="supg")
+        errors.append(logistic_error(col, pe, C))
+    orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(len(errors) - 1)]
+    print(f"supg steady Pe={pe:g}: L2 errors {['%.2e' % e for e in errors]}, orders {['%.2f' % o for o in orders]}")
+    assert all(o >= 1.5 for o in orders)
+
+
+def test_supg_two_shocks_with_half_the_diffusion(tmp_path):
+    """stabilisation supg on the two-shock problem with D = S h/2, half the diffusion the Galerkin test
+    needs: bounded, the fines conserved, L1 error O(h) (viscous shocks of width ~ h)."""
+    omega0, t_end = 0.3, 0.5 * H / S
+    rows = []
+    for ny in (25, 50, 100, 200):
+        h = H / ny
+        col = ShearColumn(ny, omega0, diffusivity=0.5 * S * h, t_end=t_end, dt=0.5 * h / S,
+                          run_dir=tmp_path / f"c{ny}", stabilisation="supg")
+        assert col.run() == 0
+        over, under = col.bounds_violation()
+        rows.append((col.two_shock_l1(), col.fines_mass_error(), over, under))
+    orders = [math.log(rows[i][0] / rows[i + 1][0]) / math.log(2) for i in range(len(rows) - 1)]
+    print("supg two shocks: L1", ["%.2e" % r[0] for r in rows], "orders", ["%.2f" % o for o in orders],
+          "over/under", [("%.0e" % r[2], "%.0e" % r[3]) for r in rows])
+    assert abs(orders[-1] - 1.0) < 0.2, orders
+    assert all(r[1] < 1e-10 and r[2] < 1e-3 and r[3] < 1e-3 for r in rows)
 
 
 def test_rotated_gravity_settles_fines_towards_new_down(tmp_path):
@@ -114,7 +152,7 @@ def test_schlick_law_with_shear_diffusion_steady_logistic(tmp_path, gamma_dot):
     orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(len(errors) - 1)]
     print(f"schlick_2015 + shear diffusion, gamma_dot {gamma_dot:g}: L2 errors {['%.2e' % e for e in errors]}, "
           f"orders {['%.2f' % o for o in orders]}")
-    assert orders[-1] >= 1.5
+    assert all(o >= 1.5 for o in orders)
 
 
 def test_trewhela_law_steady_profile_under_pressure(tmp_path):
@@ -179,4 +217,4 @@ def test_trewhela_law_steady_profile_under_pressure(tmp_path):
     orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(len(errors) - 1)]
     print(f"trewhela_2021 under pressure: nodal errors {['%.2e' % e for e in errors]}, "
           f"orders {['%.2f' % o for o in orders]}")
-    assert orders[-1] >= 1.5
+    assert all(o >= 1.5 for o in orders)
