@@ -514,6 +514,10 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
             fail("physics.segregation", "needs physics.flow (the shear rate drives percolation)")
     elif mat.mixture_diameter:
         fail("material.mixture_diameter", "needs physics.segregation: true (no omega field otherwise)")
+    seg = ph.segregation_params
+    if seg.stabilisation == "supg" and seg.upwind_factor != schema.SEGREGATION["upwind_factor"].default:
+        fail("physics.segregation_params.upwind_factor", "sets the streamline_diffusion stabilisation; with "
+             "stabilisation supg it has no use: remove it, or choose stabilisation streamline_diffusion")
     rh = ph.rheology
     for block, what in (("temperature", "granular temperature"), ("fluidity", "granular fluidity")):
         needed = schema.LAW_BLOCK[rh.law] == block

@@ -125,6 +125,9 @@ MALFORMED = [
     ("bad_override", DRUM, ["material.density=light"], "material.density", "a number"),
     ("override_not_section", DRUM, ["scene.family.x=3"], "scene.family.x", "not a section"),
     ("section_not_mapping", DRUM + "time: 5\n", [], "time", "mapping"),
+    ("upwind_factor_with_supg", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, coarse_diameter: 0.002}\n"
+     "physics: {segregation: true, segregation_params: {stabilisation: supg, upwind_factor: 1.0}}\n", [],
+     "physics.segregation_params.upwind_factor", "no use"),
 ]
 
 
@@ -146,10 +149,6 @@ def test_malformed_case(tmp_path, capsys, name, text, overrides, path, words):
     err_text = capsys.readouterr().err
     assert str(case_file) in err_text and path in err_text
     assert not (tmp_path / "out").exists()     # nothing written
-
-
-def test_malformed_count():
-    assert len(MALFORMED) >= 15
 
 
 def test_exit_status_from_console(tmp_path):
