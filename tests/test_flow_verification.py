@@ -40,20 +40,25 @@ MATERIAL = {"density": 1500.0, "diameter": 1.0e-3, "slip_ratio": 5.0, "air_densi
 THETA0 = 1.5
 
 
-@pytest.mark.parametrize("n", [4, 8, 16])
-def test_slip_channel_exact(n):
+def constant_theta_flow(**sections):
+    """A flow-only case at theta = THETA0 (so eta is a constant) and its (eta, buoyant weight f, slip
+    length lambda)."""
     case = tumbler_case(
         physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0}},
-        operation={"rotation_speed": 0.0}, material=MATERIAL)
+        operation={"rotation_speed": 0.0}, material=MATERIAL, **sections)
+    mat, rh = case.material, case.physics.rheology
+    eta = float(rheology.granular_viscosity(THETA0, mat.diameter, mat.density, mat.eta0, mat.theta_star,
+                                            rh.eta_max, rh.theta_min, rh.eta_min))
+    return case, eta, (mat.density - mat.air_density) * case.physics.gravity, mat.slip_ratio * mat.diameter
+
+
+@pytest.mark.parametrize("n", [4, 8, 16])
+def test_slip_channel_exact(n):
+    case, eta, f, lam = constant_theta_flow()
     scene = rectangle_scene(n, 2 * n, H, LENGTH, markers={
         "wall": lambda x: np.isclose(x[0], 0.0) | np.isclose(x[0], H),
         "outlet": lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
     model = Model(case, scene)
-    mat, rh = case.material, case.physics.rheology
-    eta = float(rheology.granular_viscosity(THETA0, mat.diameter, mat.density, mat.eta0, mat.theta_star,
-                                            rh.eta_max, rh.theta_min, rh.eta_min))
-    f = (mat.density - mat.air_density) * case.physics.gravity
-    lam = mat.slip_ratio * mat.diameter
 
     def exact(x):
         return np.vstack([np.zeros(x.shape[1]), -(f / (2 * eta)) * (x[0] * (H - x[0]) + lam * H)])
@@ -80,19 +85,12 @@ def test_slip_channel_exact(n):
 # ------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("n", [4, 8])
 def test_axisymmetric_pipe_flow_with_slip_exact(n):
-    case = tumbler_case(
-        physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0}},
-        operation={"rotation_speed": 0.0}, material=MATERIAL)
+    case, eta, f, lam = constant_theta_flow()
     R = H
     scene = rectangle_scene(n, 2 * n, R, LENGTH, axisymmetric=True, markers={
         "wall": lambda x: np.isclose(x[0], R), "axis": lambda x: np.isclose(x[0], 0.0),
         "outlet": lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
     model = Model(case, scene)
-    mat, rh = case.material, case.physics.rheology
-    eta = float(rheology.granular_viscosity(THETA0, mat.diameter, mat.density, mat.eta0, mat.theta_star,
-                                            rh.eta_max, rh.theta_min, rh.eta_min))
-    f = (mat.density - mat.air_density) * case.physics.gravity
-    lam = mat.slip_ratio * mat.diameter
 
     def exact(x):
         return np.vstack([np.zeros(x.shape[1]), -(f / (4 * eta)) * (R * R - x[0] ** 2 + 2 * lam * R)])
@@ -125,15 +123,12 @@ STAGNATION_RATE = 2.0       # 1/s
 def test_axisymmetric_stagnation_flow_converges():
     a, errors = STAGNATION_RATE, []
     for n in (4, 8, 16):
-        case = tumbler_case(
-            physics={"temperature": False, "interface": False, "rheology": {"theta_initial": THETA0}},
-            operation={"rotation_speed": 0.0}, material=MATERIAL)
+        case, _, f, _ = constant_theta_flow()
         scene = rectangle_scene(n, 2 * n, H, LENGTH, axisymmetric=True, markers={
             "axis": lambda x: np.isclose(x[0], 0.0),
             "outlet": lambda x: np.isclose(x[0], H) | np.isclose(x[1], 0.0) | np.isclose(x[1], LENGTH)})
         model = Model(case, scene)
-        mat = case.material
-        rho, f = mat.density, (mat.density - mat.air_density) * case.physics.gravity
+        rho = case.material.density
 
         def exact(x):
             return np.vstack([a * x[0], -2 * a * x[1]])

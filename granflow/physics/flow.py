@@ -132,8 +132,7 @@ class Flow(Block):
     name = "flow"
     fields = (FieldSpec("u", degree=2, vector=True), FieldSpec("p"))
 
-    def residual(self, ctx, mix):
-        return residual(ctx, mix)
+    residual = staticmethod(residual)
 
     def dirichlet_conditions(self, ctx, W, index):
         return dirichlet_conditions(ctx, W, index["u"])

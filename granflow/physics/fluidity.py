@@ -37,8 +37,7 @@ class Fluidity(Block):
     name = "fluidity"
     fields = (FieldSpec("fluidity"),)
 
-    def residual(self, ctx, mix):
-        return residual(ctx, mix)
+    residual = staticmethod(residual)
 
     def value_scales(self, ctx):
         return {"fluidity": ctx.scales.velocity / ctx.scales.length}

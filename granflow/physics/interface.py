@@ -103,8 +103,7 @@ class Interface(Block):
     name = "interface"
     fields = (FieldSpec("phi"),)
 
-    def residual(self, ctx, mix):
-        return residual(ctx, mix)
+    residual = staticmethod(residual)
 
     def value_scales(self, ctx):
         return {"phi": 1.0}

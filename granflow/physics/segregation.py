@@ -106,8 +106,7 @@ class Segregation(Block):
     name = "segregation"
     fields = (FieldSpec("fines"),)
 
-    def residual(self, ctx, mix):
-        return residual(ctx, mix)
+    residual = staticmethod(residual)
 
     def value_scales(self, ctx):
         return {"fines": 1.0}

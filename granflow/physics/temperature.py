@@ -48,8 +48,7 @@ class Temperature(Block):
     name = "temperature"
     fields = (FieldSpec("theta"),)
 
-    def residual(self, ctx, mix):
-        return residual(ctx, mix)
+    residual = staticmethod(residual)
 
     def value_scales(self, ctx):
         return {"theta": ctx.case.material.theta_star}
