@@ -84,8 +84,9 @@ class ShearColumn:
         case = tumbler_case(
             material=material,
             physics={"temperature": False, "interface": False, "segregation": True,
-                     "segregation_params": {"omega0": omega0, "diffusivity": diffusivity, "upwind_factor": upwind,
-                                            "stabilisation": stabilisation,
+                     "segregation_params": {"omega0": omega0, "diffusivity": diffusivity, "stabilisation": stabilisation,
+                                            **({"upwind_factor": upwind} if stabilisation == "streamline_diffusion"
+                                               else {}),
                                             "shear_diffusion": shear_diffusion,
                                             "percolation": percolation or {"law": "thesis_linear", "K": self.K}}},
             operation={"rotation_speed": 0.0},
