@@ -515,6 +515,10 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
     elif mat.mixture_diameter:
         fail("material.mixture_diameter", "needs physics.segregation: true (no omega field otherwise)")
     seg = ph.segregation_params
+    if ph.segregation and seg.stabilisation == "supg" and seg.diffusivity == 0 and seg.shear_diffusion == 0:
+        fail("physics.segregation_params.stabilisation", "supg needs a physical diffusion to act against "
+             "(physics.segregation_params.shear_diffusion or diffusivity > 0): without one the fines under- and "
+             "overshoot past the admissibility bound within the first second; or use streamline_diffusion")
     if seg.stabilisation == "supg" and seg.upwind_factor != schema.SEGREGATION["upwind_factor"].default:
         fail("physics.segregation_params.upwind_factor", "sets the streamline_diffusion stabilisation; with "
              "stabilisation supg it has no use: remove it, or choose stabilisation streamline_diffusion")

@@ -126,8 +126,11 @@ MALFORMED = [
     ("override_not_section", DRUM, ["scene.family.x=3"], "scene.family.x", "not a section"),
     ("section_not_mapping", DRUM + "time: 5\n", [], "time", "mapping"),
     ("upwind_factor_with_supg", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, coarse_diameter: 0.002}\n"
-     "physics: {segregation: true, segregation_params: {stabilisation: supg, upwind_factor: 1.0}}\n", [],
-     "physics.segregation_params.upwind_factor", "no use"),
+     "physics: {segregation: true, segregation_params: {stabilisation: supg, upwind_factor: 1.0, "
+     "shear_diffusion: 0.042}}\n", [], "physics.segregation_params.upwind_factor", "no use"),
+    ("supg_without_physical_diffusion", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, "
+     "coarse_diameter: 0.002}\nphysics: {segregation: true, segregation_params: {stabilisation: supg}}\n", [],
+     "physics.segregation_params.stabilisation", "physical diffusion"),
 ]
 
 
