@@ -270,7 +270,8 @@ class Run:
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
             "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
-            "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step, "rejected_steps": stepper.rejected_total,
+            "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step,
+            "rejected_steps": stepper.rejected_total,
             "newton_iterations_total": stepper.newton_total,
             **statistics.summary(),
             # closed scenes: the drift of the conserved granular volume; a silo's balance (below) counts

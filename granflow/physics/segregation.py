@@ -34,7 +34,8 @@ def omega_expression(ctx):
     c = ctx.fields.fines.now
     if ctx.fields.phi is None:
         return c
-    return fines_fraction(c, rheology.clamp01(ctx.fields.phi.now), ctx.const(ctx.case.physics.segregation_params.phase_floor))
+    floor = ctx.const(ctx.case.physics.segregation_params.phase_floor)
+    return fines_fraction(c, rheology.clamp01(ctx.fields.phi.now), floor)
 
 
 def residual(ctx, mix):
@@ -64,7 +65,8 @@ def residual(ctx, mix):
                                                     + ctx.h * mix.phi * v_s * ufl.outer(g_hat, g_hat))
     # Diffusion of the fraction, phi grad omega = grad c - omega grad phi: none across an interface at
     # uniform omega (a flux on grad c bled fines into the air and bent omega in the interface).
-    grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.fields.phi.now) if ctx.fields.phi is not None else ufl.grad(c)
+    grad_omega_phi = ufl.grad(c) - omega * ufl.grad(ctx.fields.phi.now) if ctx.fields.phi is not None \
+        else ufl.grad(c)
     diffusive_flux = D * grad_omega_phi + ufl.dot(D_upwind, grad_omega_phi)
     F = (ctx.ddt(c, ctx.fields.fines.prev, ctx.fields.fines.older) * s
          - ufl.dot(flux, ufl.grad(s))

@@ -60,7 +60,8 @@ def write_views(run_dir: Path, rotation_speed: Optional[float] = None) -> List[P
             with h5py.File(part, "r") as h5:
                 fields = {n: h5[function_dataset(n, key)].shape for n in h5[FUNCTIONS] if key in h5[f"{FUNCTIONS}/{n}"]}
                 topo, geom = h5[TOPOLOGY].shape, h5[GEOMETRY].shape
-                attrs = "".join(_attribute(n, s, f"{part.name}:/{function_dataset(n, key)}") for n, s in sorted(fields.items()))
+                attrs = "".join(_attribute(n, s, f"{part.name}:/{function_dataset(n, key)}")
+                                for n, s in sorted(fields.items()))
                 grids.append(_grid(t, f"{part.name}:/{TOPOLOGY}", topo,
                                    f"{part.name}:/{GEOMETRY}", geom, attrs))
                 if lab is None:
