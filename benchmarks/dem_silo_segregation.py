@@ -35,8 +35,13 @@ CLOSURES = {
     "trewhela_2021": ("physics.segregation_params.percolation.B", (0.05, 1.5),
                       ["physics.segregation_params.percolation.law=trewhela_2021",
                        "physics.segregation_params.shear_diffusion=0.108"]),       # Trewhela et al. 2021's A
-    # the same with the consistent SUPG and no crosswind term: the physical diffusion is the only one left
-    # acting on smooth solutions
+    # with the consistent SUPG and no crosswind term: the physical diffusion is the only one left acting on
+    # smooth solutions
+    "schlick_2015_supg": ("physics.segregation_params.percolation.C_S", (0.5, 2.5),
+                          ["physics.segregation_params.percolation.law=schlick_2015",
+                           "physics.segregation_params.shear_diffusion=0.042",
+                           "physics.segregation_params.stabilisation=supg",
+                           "physics.segregation_params.crosswind_factor=0"]),
     "trewhela_2021_supg": ("physics.segregation_params.percolation.B", (0.05, 1.5),
                            ["physics.segregation_params.percolation.law=trewhela_2021",
                             "physics.segregation_params.shear_diffusion=0.108",
