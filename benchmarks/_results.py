@@ -1,9 +1,26 @@
-"""Shared by the benchmarks: where results go and how a table is written (CSV + JSON)."""
+"""Shared by the benchmarks: where results go, how a table is written (CSV + JSON) and read."""
+import csv
+import math
+
 from granflow.output import json_text
 from granflow.output.table import write_rows
 from pathlib import Path
 
 OUT = Path(__file__).resolve().parent / "results"
+
+
+def _number(v):
+    try:
+        return float(v) if v not in ("", None) else math.nan
+    except ValueError:
+        return v               # a text column (samples.csv's mode)
+
+
+def read_csv(path):
+    """A CSV table (a run's log, the DEM's files: '#' lines are comments) as rows of numbers, a text column's
+    entries left as text."""
+    with open(path) as f:
+        return [{k: _number(v) for k, v in r.items()} for r in csv.DictReader(l for l in f if not l.startswith("#"))]
 
 
 def write_table(name: str, rows, extra=None) -> None:

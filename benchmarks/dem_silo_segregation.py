@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from _results import OUT, plot_series, write_table
-from dem_validation import DEM, LIGGGHTS_WALL, read_csv
+from _results import OUT, plot_series, read_csv, write_table
+from dem_validation import DEM, LIGGGHTS_WALL
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "dem_silo_flat.yaml"

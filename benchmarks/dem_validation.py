@@ -15,7 +15,6 @@ Wall time beside LIGGGHTS's (919 s drum, 1611 s silo). Writes results/dem_valida
         [--set KEY=VALUE ...] [--collect]
 """
 import argparse
-import csv
 import json
 import math
 import subprocess
@@ -25,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from _results import OUT, plot_series, write_table
+from _results import OUT, plot_series, read_csv, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 DEM = ROOT.parent / "shared" / "reference" / "dem"
@@ -33,12 +32,6 @@ CASES = {"drum": ROOT / "cases" / "dem_drum.yaml", "silo": ROOT / "cases" / "dem
 LIGGGHTS_WALL = {"drum": 919.0, "silo": 1611.0}
 DRUM_WINDOW = 4.4          # s: the DEM averages after 0.4 s settling and a 4 s transient
 CORNER = {"x": 0.03, "z": (0.01, 0.03), "speed": 1e-3, "at": 0.30}
-
-
-def read_csv(path):
-    with open(path) as f:
-        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    return [{k: float(v) if v not in ("", None) else math.nan for k, v in r.items()} for r in rows]
 
 
 def run(scene, law, extra, collect):

@@ -18,7 +18,6 @@ angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
     .venv/bin/python benchmarks/speed.py --full [--scenes silo drum] [--levers ...] [--collect]
 """
 import argparse
-import csv
 import json
 import math
 import os
@@ -29,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _results import OUT, plot_series, write_table
+from _results import OUT, plot_series, read_csv, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml"}
@@ -73,18 +72,6 @@ def run(scene, label, sets, env, ranks, window, collect):
         subprocess.run(cmd, cwd=ROOT, check=False, env={**os.environ, "OPENBLAS_NUM_THREADS": "1", **env},
                        stdout=subprocess.DEVNULL)
     return folder
-
-
-def _number(v):
-    try:
-        return float(v) if v not in ("", "nan") else math.nan
-    except ValueError:
-        return v               # a text column (samples.csv's mode)
-
-
-def read_csv(path):
-    with open(path) as f:
-        return [{k: _number(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
 def silo_error(folder, reference):
