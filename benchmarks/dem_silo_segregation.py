@@ -67,7 +67,9 @@ CLOSURES = {
                               "physics.segregation_params.crosswind_factor=0",
                               "physics.segregation_params.interface_transport=fraction",
                               "physics.segregation_params.shock_capturing=1.0"]),
-    "trewhela_2021_supg_dc": ("physics.segregation_params.percolation.B", (0.05, 1.5),
+    # bounds narrowed from (0.05, 1.5): with the fines' band term the by-hand run at B = 0.604 completed
+    # (NRMSE 0.121) and the volume-transport fits found B = 0.33-0.45 with more diffusion acting
+    "trewhela_2021_supg_dc": ("physics.segregation_params.percolation.B", (0.1, 0.8),
                               ["physics.segregation_params.percolation.law=trewhela_2021",
                                "physics.segregation_params.shear_diffusion=0.108",
                                "physics.segregation_params.stabilisation=supg",
