@@ -79,6 +79,12 @@ CLOSURES = {
 }
 
 
+# every fit here ran before the fluidity's reaction was mass-lumped (physics.rheology.fluidity_mass, now
+# lumped by default); they keep the consistent mass they ran with, so a rerun reproduces them (lumped, the
+# first trewhela_2021_supg_dc trial (B = 0.367) moved from NRMSE 0.1101 to 0.1117, 85.2 to 85.5 % discharged)
+COMMON = ["physics.rheology.fluidity_mass=consistent"]
+
+
 def dem_data(folder: Path) -> Path:
     """The DEM's 18 samples as a granflow data CSV (x = fraction of the total discharged)."""
     rows = read_csv(DEM / "silo_flat_bottom" / "samples.csv")
@@ -142,7 +148,7 @@ def main():
         if not a.collect:
             cmd = [sys.executable, "-m", "granflow.cli", "fit", str(CASE), str(data), "--param", key,
                    "--bounds", f"{lo},{hi}", "--out", str(folder), "--max-trials", str(a.max_trials),
-                   "--xtol", str(a.xtol)] + [x for s in sets + a.extra for x in ("--set", s)]
+                   "--xtol", str(a.xtol)] + [x for s in COMMON + sets + a.extra for x in ("--set", s)]
             subprocess.run(cmd, cwd=ROOT, check=False)
         fit_file = folder / "fit.json"
         fit = json.loads(fit_file.read_text()) if fit_file.is_file() else trials_so_far(folder, key, data)

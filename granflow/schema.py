@@ -28,6 +28,7 @@ FINES_INTERFACE_TRANSPORTS = ("volume", "fraction")
 PETSC_OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_", "fieldsplit_", "sub_")
 RHEOLOGY_LAWS = ("artoni_theta", "mu_I", "nonlocal_fluidity")
 MU_I_REGULARISATIONS = ("barker_gray", "none")
+FLUIDITY_MASS = ("lumped", "consistent")
 # What each rheology law needs of the other blocks and which defaults it changes (applied in case.resolve):
 # artoni_theta's viscosity is a function of theta (T1); mu_I's of p and |gamma_dot| only.
 # nonlocal_fluidity's viscosity is p/g with the granular fluidity g of its own PDE (F1).
@@ -271,6 +272,12 @@ RHEOLOGY: Dict[str, Param] = {
                         source="Barker & Gray (2017), eqs 6.3-6.4"),
     "nonlocal_amplitude": F(0.48, "-", "nonlocal_fluidity: A of the cooperativity length xi = A d/sqrt(|mu - mu_s|)",
                             gt=0, source="Henann & Kamrin (2013), glass beads"),
+    "fluidity_mass": S("lumped", "nonlocal_fluidity: how F1's reaction term |mu - mu_s| g is integrated: lumped "
+                       "(vertex quadrature: the discrete g stays >= 0, as the exact one) or consistent (the full "
+                       "P1 mass, which undershoots where xi << h; every nonlocal result before 2026-12-21 used it)",
+                       choices=FLUIDITY_MASS,
+                       source="measured: consistent failed the ADC at 0.035 s (g -0.45 in the band), lumped ran "
+                              "(docs/model.md, nonlocal_fluidity)"),
     "yield_smoothing": F(1.0e-2, "-", "nonlocal_fluidity: |mu - mu_s| and (mu - mu_s)+ of F1 are smoothed over this "
                          "width of the stress ratio (their kinks at yield stall Newton)", gt=0,
                          source="measured: 1e-3 stalled Newton on the thesis drum, 1e-2 ran "

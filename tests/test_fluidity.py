@@ -4,14 +4,17 @@ its one-dimensional problem: on a plane at zeta the stress ratio is tan(zeta) at
 g' = 0 at the bed and the surface (zero flux), p = rho g cos(zeta) (h - y), and u' = gamma_dot = tan(zeta) g;
 |.| and (.)+ smoothed over the schema's yield_smoothing as the law smooths them (the same problem, not an approximation of it)."""
 import math
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from granflow.schema import RHEOLOGY
 
 from chute import D, JOP, NU, RHO, chute_weight, relative_error, solve_chute
 
 A = 0.48
+ROOT = Path(__file__).resolve().parents[1]
 DELTA = RHEOLOGY["yield_smoothing"].default
 
 
@@ -36,13 +39,18 @@ def reference(zeta, h, slip_ratio, nodes=4001):
     return ys, u, g, g_loc
 
 
-def test_nonlocal_chute_converges_to_the_1d_solution():
-    """Order 2 in L2 expected (set before measuring: g is P1 and the strain rate is mu g), and the nonlocal
-    profile differs from the local law's (g = g_loc) by more than ten times the finest error: the
-    cooperativity length xi = 3.1 mm against h = 10 mm is what is tested."""
+@pytest.mark.parametrize("mass, expected", [("consistent", 1.7), ("lumped", 1.3)])
+def test_nonlocal_chute_converges_to_the_1d_solution(mass, expected):
+    """With the consistent mass order 2 in L2 expected (set before measuring: g is P1 and the strain rate is
+    mu g). Mass-lumped (the default), the reaction is a vertex (trapezoid) rule, and g_loc ~ sqrt(h - y) at
+    the free surface: the rule's error on that endpoint singularity is O(h^1.5), so 1.5 is expected (1.3
+    allowed for the pre-asymptotic range; set from that argument, after the first lumped run measured 1.41).
+    The nonlocal profile differs from the local law's (g = g_loc) by more than ten times the finest error:
+    the cooperativity length xi = 3.1 mm against h = 10 mm is what is tested."""
     zeta, h, slip = math.radians(22.0), 0.01, 2.0
     ys, u, g, g_loc = reference(zeta, h, slip)
-    rheology = dict(law="nonlocal_fluidity", eta_min=0.0, eta_max=1e8, nonlocal_amplitude=A, **JOP)
+    rheology = dict(law="nonlocal_fluidity", eta_min=0.0, eta_max=1e8, nonlocal_amplitude=A, fluidity_mass=mass,
+                    **JOP)
     errors = []
     for n in (8, 16, 32):
         model = solve_chute(n, zeta, h, slip, rheology, ys, u, fluidity=(ys, g))
@@ -52,7 +60,38 @@ def test_nonlocal_chute_converges_to_the_1d_solution():
     u_local = slip * D * shear_local[0] + np.concatenate(
         [[0.0], np.cumsum(0.5 * (shear_local[1:] + shear_local[:-1]) * np.diff(ys))])
     departure = float(np.sqrt(np.mean((u - u_local) ** 2) / np.mean(u ** 2)))
-    print(f"nonlocal chute: L2 errors {['%.2e' % e for e in errors]}, orders {['%.2f' % o for o in orders]}, "
-          f"nonlocal vs local profile {departure:.3f}, g(h)/g(0) {g[-1] / g[0]:.3f}")
-    assert orders[-1] > 1.7, orders
+    print(f"nonlocal chute ({mass}): L2 errors {['%.2e' % e for e in errors]}, orders "
+          f"{['%.2f' % o for o in orders]}, nonlocal vs local profile {departure:.3f}, g(h)/g(0) {g[-1] / g[0]:.3f}")
+    assert orders[-1] > expected, orders
     assert departure > 10 * errors[-1]
+
+
+def last_fluidity(folder):
+    """The fluidity at the last time written to folder/fields.h5 (rank 0's serial file)."""
+    import h5py
+
+    with h5py.File(folder / "fields.h5", "r") as f:
+        group = f["Function/fluidity"]
+        return group[max(group, key=lambda k: float(k.replace("_", ".")))][:, 0]
+
+
+@pytest.mark.slow
+def test_lumped_reaction_keeps_the_fluidity_positive_in_the_adc(tmp_path):
+    """The exact g is >= 0 (g_loc >= 0, zero-flux boundaries). In the ADC's interface band xi << h; with F1's
+    reaction mass-lumped (the P1 Laplacian an M-matrix on this Delaunay mesh) the discrete g is >= 0 too
+    (set before measuring: -1e-9 of its maximum) and the run goes on; with the consistent mass the same
+    start undershoots (it reached -0.45 at 0.031 s and failed at 0.035 s): the test sees the difference."""
+    from granflow.case import load_case
+    from granflow.simulation import Run
+
+    mins = {}
+    for mass in ("lumped", "consistent"):
+        case = load_case(ROOT / "cases" / "adc.yaml", ["physics.rheology.law=nonlocal_fluidity",
+                                                       f"physics.rheology.fluidity_mass={mass}",
+                                                       "time.end_time=0.03", "output.interval=0.03"])
+        Run(case, tmp_path / mass, quiet=True).execute()
+        g = last_fluidity(tmp_path / mass)
+        mins[mass] = g.min() / g.max()
+    print(f"ADC at 0.03 s: min g / max g lumped {mins['lumped']:.2e}, consistent {mins['consistent']:.2e}")
+    assert mins["lumped"] >= -1e-9
+    assert mins["consistent"] < -1e-3

@@ -7,7 +7,12 @@ distance effects). Solved as a steady constraint inside each step (quasi-static 
 every boundary (natural). |mu - mu_s| and (.)+ are smoothed over physics.rheology.yield_smoothing. The
 reaction term carries the phase weight: in the air only the diffusion acts, so g there is the harmonic
 extension of the bed's and the free surface is close to the papers' zero-flux surface (docs/calibration.md
-has the measurement behind this choice)."""
+has the measurement behind this choice). The reaction term is mass-lumped (vertex quadrature; physics.
+rheology.fluidity_mass), g and g_loc alike: with the P1 Laplacian an M-matrix the discrete g then stays
+>= 0 as the exact one does (with the consistent mass it undershot to -0.45 in the ADC's band, where
+xi << h, and Newton failed at 0.035 s; lumping g alone left the air's vertices a source without its sink
+at the interface, and the filled silo's fill failed at 0.043 s). The price is accuracy where g_loc is not
+smooth: order 1.5 instead of 2 on the chute, whose g_loc ~ sqrt(h - y) (tests/test_fluidity.py)."""
 from __future__ import annotations
 
 import numpy as np
@@ -24,9 +29,10 @@ def residual(ctx, mix):
     mu = mix.stress_ratio
     g_loc = closure.local_fluidity(mu, mix.p_plus, mix.diameter, mix.particle_density, rh, ctx.const)
     w = ctx.ops.weight
-    F = ((A * mix.diameter) ** 2 * ufl.dot(ufl.grad(g), ufl.grad(s))
-         + mix.phi * closure.smooth_abs(mu - ctx.const(rh.mu_s), ctx.const(rh.yield_smoothing))
-         * (g - g_loc) * s) * w * ctx.dx                                                              # (F1)
+    rate = mix.phi * closure.smooth_abs(mu - ctx.const(rh.mu_s), ctx.const(rh.yield_smoothing))
+    reaction = ctx.dx_lumped if rh.fluidity_mass == "lumped" else ctx.dx
+    F = ((A * mix.diameter) ** 2 * ufl.dot(ufl.grad(g), ufl.grad(s)) * w * ctx.dx
+         + rate * (g - g_loc) * s * w * reaction)                                                     # (F1)
     sc = ctx.scales
     return (1.0 / (ctx.case.physics.rheology.mu_s * sc.velocity / sc.length)) * F
 
