@@ -6,7 +6,10 @@ on the case's own mesh, and tabulates how the solver fared: status, steps, rejec
 iterations per step, wall time. Writes results/robustness.{csv,json}; run folders in results/robustness/.
 
     .venv/bin/python benchmarks/robustness.py [--laws mu_I nonlocal_fluidity] [--cases drum silo_mass]
-        [--window 1.0] [--collect]
+        [--window 1.0 | --full] [--collect]
+
+--full runs each case to its own end (time.end_time, or until its discharge ends) instead of a window:
+results/robustness_full.{csv,json}, run folders results/robustness/<case>_<law>_full.
 
 A rerun keeps the runs already made for the same window (and runs that failed before reaching it).
 """
@@ -15,6 +18,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Optional
 
 from _results import OUT, write_table
 
@@ -22,15 +26,16 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.yaml"))
 
 
-def covered(folder: Path, window: float) -> bool:
-    """A run of this window is there already (or one that failed before reaching it): not run again."""
+def covered(folder: Path, window: Optional[float]) -> bool:
+    """A run of this window (None: to the case's end) is there already (or one that failed before reaching
+    it): not run again."""
     summary = folder / "summary.json"
     if not summary.is_file():
         return False
     s = json.loads(summary.read_text())
     if s["status"] not in ("completed", "failed"):       # interrupted: not a result
         return False
-    return s["end_time"] == window or (s["status"] == "failed" and s["time"] < window)
+    return window is None or s["end_time"] == window or (s["status"] == "failed" and s["time"] < window)
 
 
 def main():
@@ -38,16 +43,18 @@ def main():
     ap.add_argument("--laws", nargs="+", default=["mu_I", "nonlocal_fluidity"])
     ap.add_argument("--cases", nargs="+", default=CASES)
     ap.add_argument("--window", type=float, default=1.0, help="simulated seconds per run")
+    ap.add_argument("--full", action="store_true", help="each case to its own end, not a window")
     ap.add_argument("--collect", action="store_true", help="read the run folders, run nothing")
     a = ap.parse_args()
+    window = None if a.full else a.window
     rows = []
     for name in a.cases:
         for law in a.laws:
-            folder = OUT / "robustness" / f"{name}_{law}"
-            if not a.collect and not covered(folder, a.window):
+            folder = OUT / "robustness" / (f"{name}_{law}" + ("_full" if a.full else ""))
+            if not a.collect and not covered(folder, window):
+                end = [] if a.full else ["--set", f"time.end_time={window}"]
                 subprocess.run([sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / f"{name}.yaml"),
-                                "--out", str(folder), "--overwrite",
-                                "--set", f"physics.rheology.law={law}", "--set", f"time.end_time={a.window}"],
+                                "--out", str(folder), "--overwrite", "--set", f"physics.rheology.law={law}"] + end,
                                check=False, cwd=ROOT, stdout=subprocess.DEVNULL)
             summary_file = folder / "summary.json"
             if not summary_file.exists():
@@ -60,7 +67,7 @@ def main():
                          "newton_per_step": s["newton_iterations_per_step"]["mean"],
                          "newton_max": s["newton_iterations_per_step"]["max"], "wall_time": s["wall_time"],
                          "message": s.get("message", "")})
-            write_table("robustness", rows, {"window_s": a.window})
+            write_table("robustness_full" if a.full else "robustness", rows, {"window_s": window})
 
 
 if __name__ == "__main__":
