@@ -1,9 +1,9 @@
 """The fill stage's feed (stages.py): a source S [1/s] of granular volume that sits on the heap under the
 feed point, so the heap is built from its apex as a bounded heap is fed (Fan et al. 2014).
 
-    S = S0 B(x - x_f; w/2) B(y - y_f; h_f/2),   B(s; a) = (1 + tanh((a - |s|)/eps_phi)) / 2,
+    S = S0 B(x - x_f; w/2) B(y - y_f; h_f/2) (1 - phi_n)+,   B(s; a) = (1 + tanh((a - |s|)/eps_phi)) / 2,
 
-a smoothed box of the feed's width w (operation.fill_width) and height h_f (HEIGHT_CELLS bulk mesh sizes),
+(phi_n the last accepted state: no grains are made where the bed is full), a smoothed box of the feed's width w (operation.fill_width) and height h_f (HEIGHT_CELLS bulk mesh sizes),
 centred at x_f (operation.fill_centre; the axis when axisymmetric) and at y_f = y_heap + h_f/2: its lower
 edge on the heap's top under the feed, y_heap, the highest point within the feed's width where phi >=
 HEAP_PHI, below the source's middle (the floor of an empty silo). S0 makes its volume integral the feed
@@ -12,8 +12,7 @@ and the fines (omega_feed S), not the continuity: the grains it makes replace ai
 the heap. The stream's fall from a real inlet is not modelled (docs/model.md, L1f, says why neither a
 volume source in the continuity nor an inflow through the top is used). Placed from
 the last accepted state before each step (a time hook), S0 and y_f are fixed during the step's Newton
-iterations; outside the fill S0 = 0. Known limit (docs/model.md): S does not stop where its grains cannot
-leave (phi reached 2 in a closed hopper apex).
+iterations; outside the fill S0 = 0.
 """
 from __future__ import annotations
 
@@ -33,7 +32,7 @@ HEAP_PHI = 0.9                  # the heap is where phi >= this: the falling gra
 
 
 class FeedSource:
-    def __init__(self, ctx, case, outline):
+    def __init__(self, ctx, case, outline, phi_space):
         self.case, self.outline, self.ctx = case, outline, ctx
         mesh = ctx.mesh
         op = case.operation
@@ -49,7 +48,11 @@ class FeedSource:
         def box(s, a):
             return 0.5 * (1 + ufl.tanh((a - abs(s)) / eps))
 
-        self.shape = box(x[0] - self.centre, self.half_width) * box(x[1] - self.y_f, 0.5 * self.height)
+        # the air the source may fill, 1 - phi at the last accepted state (set by place, fixed during the step
+        # and in the step's balance): no grains are made where the bed is already full
+        self.room = fem.Function(phi_space)
+        self.shape = box(x[0] - self.centre, self.half_width) * box(x[1] - self.y_f, 0.5 * self.height) \
+            * self.room
         self.rate = self.strength * self.shape                                   # S [1/s]
         self._shape_volume = fem.form(self.shape * ctx.ops.volume_weight * ctx.dx)
         self.depth = volume_depth(case, outline)
@@ -70,7 +73,8 @@ class FeedSource:
         return top if math.isfinite(top) else self.floor
 
     def place(self, phi_values, coords) -> None:
-        """Put the source on the heap's top and scale it to the feed rate."""
+        """Put the source on the heap's top, where there is air, and scale it to the feed rate."""
         self.y_f.value = self.heap_top(phi_values, coords) + 0.5 * self.height
+        self.room.x.array[:] = np.clip(1.0 - phi_values, 0.0, 1.0)
         volume = self.ctx.mesh.comm.allreduce(fem.assemble_scalar(self._shape_volume), op=MPI.SUM)
         self.strength.value = self.case.operation.fill_rate / (self.depth * volume)

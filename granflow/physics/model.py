@@ -97,10 +97,19 @@ class Model:
         for f, value in imposed.items():
             # a value, or (now, previous, older) when the imposed field has a history (split coupling)
             ctx.fields.set(f, Field(*value) if isinstance(value, tuple) else Field(value, value, value))
+        self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
+                           for f, i in self.index.items()}
+        self._dofs = {}
+        for f, (V, dof_map) in self._collapsed.items():
+            index = (np.arange((V.dofmap.index_map.size_local + V.dofmap.index_map.num_ghosts) * V.dofmap.index_map_bs)
+                     if dof_map is None else np.asarray(dof_map))
+            index.setflags(write=False)
+            self._dofs[f] = index
         self.mixture = Mixture(ctx)
         self.schedule = stages.schedule(case, scene.outline)
         if self.schedule.feeds:
-            ctx.feed = FeedSource(ctx, case, scene.outline)             # placed before each step (set_stage)
+            phi_space = self.space("phi") if "phi" in self.index else ctx.fields.phi.prev.function_space
+            ctx.feed = FeedSource(ctx, case, scene.outline, phi_space)  # placed before each step (set_stage)
 
         F = 0
         self.bcs = []
@@ -125,14 +134,6 @@ class Model:
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
         # only a damped viscosity derivative (Mixture.damped_derivative) puts the iterate's copy in the forms
         self._iterate_used = any(c is self.w_iterate for c in ufl.algorithms.extract_coefficients(F))
-        self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
-                           for f, i in self.index.items()}
-        self._dofs = {}
-        for f, (V, dof_map) in self._collapsed.items():
-            index = (np.arange((V.dofmap.index_map.size_local + V.dofmap.index_map.num_ghosts) * V.dofmap.index_map_bs)
-                     if dof_map is None else np.asarray(dof_map))
-            index.setflags(write=False)
-            self._dofs[f] = index
         self._forms = {}
 
     # -- access to the fields of a state ------------------------------------------------------------
