@@ -272,7 +272,7 @@ RHEOLOGY: Dict[str, Param] = {
                         source="Barker & Gray (2017), eqs 6.3-6.4"),
     "nonlocal_amplitude": F(0.48, "-", "nonlocal_fluidity: A of the cooperativity length xi = A d/sqrt(|mu - mu_s|)",
                             gt=0, source="Henann & Kamrin (2013), glass beads"),
-    "fluidity_mass": S("lumped", "nonlocal_fluidity: how F1's reaction term |mu - mu_s| g is integrated: lumped "
+    "fluidity_mass": S("lumped", "nonlocal_fluidity: how F1's reaction term |mu - mu_s| (g - g_loc) is integrated: lumped "
                        "(vertex quadrature: the discrete g stays >= 0, as the exact one) or consistent (the full "
                        "P1 mass, which undershoots where xi << h; every nonlocal result before 2026-12-21 used it)",
                        choices=FLUIDITY_MASS,

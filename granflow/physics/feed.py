@@ -3,10 +3,11 @@ feed point, so the heap is built from its apex as a bounded heap is fed (Fan et 
 
     S = S0 B(x - x_f; w/2) B(y - y_f; h_f/2) (1 - phi_n)+,   B(s; a) = (1 + tanh((a - |s|)/eps_phi)) / 2,
 
-(phi_n the last accepted state: no grains are made where the bed is full), a smoothed box of the feed's width w (operation.fill_width) and height h_f (HEIGHT_CELLS bulk mesh sizes),
+a smoothed box of the feed's width w (operation.fill_width) and height h_f (HEIGHT_CELLS bulk mesh sizes),
 centred at x_f (operation.fill_centre; the axis when axisymmetric) and at y_f = y_heap + h_f/2: its lower
 edge on the heap's top under the feed, y_heap, the highest point within the feed's width where phi >=
-HEAP_PHI, below the source's middle (the floor of an empty silo). S0 makes its volume integral the feed
+HEAP_PHI, below the source's middle (the floor of an empty silo), weighted by the room left, 1 - phi_n at
+the last accepted state: no grains are made where the bed is full. S0 makes its volume integral the feed
 rate, Q / L (planar, L the planar depth) or Q (axisymmetric, with 2 pi r). It enters the level set (S)
 and the fines (omega_feed S), not the continuity: the grains it makes replace air at rest and fall onto
 the heap. The stream's fall from a real inlet is not modelled (docs/model.md, L1f, says why neither a

@@ -7,8 +7,8 @@ distance effects). Solved as a steady constraint inside each step (quasi-static 
 every boundary (natural). |mu - mu_s| and (.)+ are smoothed over physics.rheology.yield_smoothing. The
 reaction term carries the phase weight: in the air only the diffusion acts, so g there is the harmonic
 extension of the bed's and the free surface is close to the papers' zero-flux surface (docs/calibration.md
-has the measurement behind this choice). The reaction term is mass-lumped (vertex quadrature; physics.
-rheology.fluidity_mass), g and g_loc alike: with the P1 Laplacian an M-matrix the discrete g then stays
+has the measurement behind this choice). The reaction term is mass-lumped (vertex quadrature,
+physics.rheology.fluidity_mass), g and g_loc alike: with the P1 Laplacian an M-matrix the discrete g then stays
 >= 0 as the exact one does (with the consistent mass it undershot to -0.45 in the ADC's band, where
 xi << h, and Newton failed at 0.035 s; lumping g alone left the air's vertices a source without its sink
 at the interface, and the filled silo's fill failed at 0.043 s). The price is accuracy where g_loc is not
