@@ -51,6 +51,7 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
     yield_smoothing: 0.01
     interface_pressure_band: 2.0
     regularisation_alpha: 1.9
