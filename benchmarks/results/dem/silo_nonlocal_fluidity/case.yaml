@@ -51,6 +51,7 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
     yield_smoothing: 0.01
     interface_pressure_band: 2.0
     regularisation_alpha: 1.9
@@ -72,6 +73,9 @@ physics:
     diffusivity: 0.0
     shear_diffusion: 0.0
     upwind_factor: 0.5
+    stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
@@ -86,6 +90,9 @@ physics:
       void_fraction: 0.4
       A_b: -8.0
       C_S: 0.26
+      B: 0.3744
+      C: 0.2712
+      E: 2.0957
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
@@ -96,6 +103,13 @@ operation:
   beverloo_k: 1.5
   outlet_profile_exponent: 8.0
   outlet_ramp: 0.5
+  stages:
+  - discharge
+  fill_rate: null
+  fill_width: null
+  fill_centre: 0.0
+  fill_omega: null
+  rest_time: 1.0
   stop_fraction: 1.0
   stall_fraction: 0.02
 time:
@@ -107,6 +121,7 @@ time:
   growth: 1.25
   cut: 0.5
   target_iterations: 4
+  error_tolerance: null
 output:
   directory: null
   interval: 0.1
