@@ -51,6 +51,7 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
     yield_smoothing: 0.01
     interface_pressure_band: 2.0
     regularisation_alpha: 1.9
@@ -73,6 +74,8 @@ physics:
     shear_diffusion: 0.0
     upwind_factor: 0.5
     stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
