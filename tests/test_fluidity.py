@@ -66,15 +66,6 @@ def test_nonlocal_chute_converges_to_the_1d_solution(mass, expected):
     assert departure > 10 * errors[-1]
 
 
-def last_fluidity(folder):
-    """The fluidity at the last time written to folder/fields.h5 (rank 0's serial file)."""
-    import h5py
-
-    with h5py.File(folder / "fields.h5", "r") as f:
-        group = f["Function/fluidity"]
-        return group[max(group, key=lambda k: float(k.replace("_", ".")))][:, 0]
-
-
 @pytest.mark.slow
 def test_lumped_reaction_keeps_the_fluidity_positive_in_the_adc(tmp_path):
     """The exact g is >= 0 (g_loc >= 0, zero-flux boundaries). In the ADC's interface band xi << h; with F1's
@@ -82,6 +73,7 @@ def test_lumped_reaction_keeps_the_fluidity_positive_in_the_adc(tmp_path):
     (set before measuring: -1e-9 of its maximum) and the run goes on; with the consistent mass the same
     start undershoots (it reached -0.45 at 0.031 s and failed at 0.035 s): the test sees the difference."""
     from granflow.case import load_case
+    from granflow.postprocess.fields import FieldSeries
     from granflow.simulation import Run
 
     mins = {}
@@ -90,7 +82,8 @@ def test_lumped_reaction_keeps_the_fluidity_positive_in_the_adc(tmp_path):
                                                        f"physics.rheology.fluidity_mass={mass}",
                                                        "time.end_time=0.03", "output.interval=0.03"])
         Run(case, tmp_path / mass, quiet=True).execute()
-        g = last_fluidity(tmp_path / mass)
+        series = FieldSeries(tmp_path / mass)
+        g = series.at(len(series.times) - 1)["fluidity"]
         mins[mass] = g.min() / g.max()
     print(f"ADC at 0.03 s: min g / max g lumped {mins['lumped']:.2e}, consistent {mins['consistent']:.2e}")
     assert mins["lumped"] >= -1e-9

@@ -108,8 +108,7 @@ class Model:
         self.mixture = Mixture(ctx)
         self.schedule = stages.schedule(case, scene.outline)
         if self.schedule.feeds:
-            phi_space = self.space("phi") if "phi" in self.index else ctx.fields.phi.prev.function_space
-            ctx.feed = FeedSource(ctx, case, scene.outline, phi_space)  # placed before each step (set_stage)
+            ctx.feed = FeedSource(ctx, case, scene.outline, self._phi_space())  # placed before each step
 
         F = 0
         self.bcs = []
@@ -199,14 +198,16 @@ class Model:
             elif self.schedule.outlet_open(t) and present:
                 self.bcs[:] = [b for b in self.bcs if b is not bc]
 
+    def _phi_space(self):
+        """phi's space: this model's collapsed subspace, or the imposed phi's (the split coupling's fines model
+        is given the flow model's phi)."""
+        return self.space("phi") if "phi" in self.index else self.ctx.fields.phi.prev.function_space
+
     def _previous_phi(self):
-        """(values, coordinates) of phi at the last accepted state: this model's field, or the imposed one
-        (the split coupling's fines model is given the flow model's phi)."""
-        own = "phi" in self.index
+        """(values, coordinates) of phi at the last accepted state, on _phi_space's dofs."""
         if not hasattr(self, "_phi_coords"):        # the mesh does not move: tabulated once
-            V = self.space("phi") if own else self.ctx.fields.phi.prev.function_space
-            self._phi_coords = V.tabulate_dof_coordinates()
-        values = self.w_n.x.array[self.dofs("phi")] if own else self.ctx.fields.phi.prev.x.array
+            self._phi_coords = self._phi_space().tabulate_dof_coordinates()
+        values = self.w_n.x.array[self.dofs("phi")] if "phi" in self.index else self.ctx.fields.phi.prev.x.array
         return values, self._phi_coords
 
     def at_iterate(self) -> None:
