@@ -69,7 +69,10 @@ class Mixture:
         self.air_relief = None
         if case.is_tumbler and f.phi is not None:
             phi_r = c(mat.air_relief_fraction)
-            self.air_relief = 1 - rheology.phase_indicator(f.phi.now / phi_r)
+            # (M1a) where air is relieved: the last accepted step's phi (solver.air_relief_lagged), so the
+            # continuity rows are linear in the step's unknowns, or the new phi
+            phi = f.phi.prev if case.solver.air_relief_lagged else f.phi.now
+            self.air_relief = 1 - rheology.phase_indicator(phi / phi_r)
 
     def damped_derivative(self, expr):
         """expr with its derivative scaled by alpha = solver.viscosity_derivative in Newton's Jacobian, its
