@@ -63,7 +63,7 @@ def run(scene, label, sets, env, ranks, window, collect):
     if REUSE and (folder / "summary.json").is_file():
         return folder
     if not collect:
-        case = CASES["silo" if scene == "silo_full" else scene]
+        case = CASES[scene.removesuffix("_full")]
         window_set = [] if window is None else ["--set", f"time.end_time={window}"]      # None: the case's own
         cmd = [sys.executable, "-m", "granflow.cli", "run", str(case), "--out", str(folder), "--overwrite",
                "--quiet"] + window_set + [a for s in sets for a in ("--set", s)]
