@@ -48,8 +48,10 @@ LEVERS = {
     "error control 3e-3": (["time.error_tolerance=3e-3", "time.dt_max=1.0"], {}, 1),
     "lagged Jacobian 2": (["solver.petsc_options.snes_lag_jacobian=2"], {}, 1),
     "air relief from the new phi": (["solver.air_relief_lagged=false"], {}, 1),      # the drum only (M1a)
+    "max_iterations 12": (["solver.max_iterations=12"], {}, 1),
+    "bt line search": (["solver.petsc_options.snes_linesearch_type=bt"], {}, 1),
 }
-FULL_LEVERS = {"silo": ["defaults", "dt_max 0.2 s", "error control 1e-2"],
+FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 12", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
