@@ -485,6 +485,13 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
             fail("scene.axisymmetric", f"tumblers are planar; family {sc.family!r} cannot be axisymmetric")
         if "opening" in g and g.opening >= g.cylinder_diameter:
             fail("scene.geometry.opening", "must be smaller than scene.geometry.cylinder_diameter")
+        if case.operation.frame == "lab":
+            if sc.family != "drum":
+                fail("operation.frame", f"lab needs a wall that turns in itself, a circular drum (scene.family drum); "
+                     f"family {sc.family!r} turns its walls through the lab: use frame tumbler")
+            for key in ("coriolis", "centrifugal"):
+                if ph[key]:
+                    fail(f"physics.{key}", "a tumbler frame's force; operation.frame lab is inertial: remove it")
     elif sc.family == "gmsh":
         if sc.regime is not None:
             fail("scene.regime", "selects the geometry defaults of the silo families; a user geometry has none: "

@@ -165,8 +165,9 @@ def _run(case, args) -> int:
         status = Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
         if comm.rank == 0 and (run_dir / "summary.json").is_file():
             if (run_dir / "fields.h5").is_file():
+                from . import frames
                 from .postprocess.paraview import write_views
-                write_views(run_dir, case.operation.rotation_speed if case.is_tumbler else None)
+                write_views(run_dir, frames.solved_rotation_speed(case) if case.is_tumbler else None)
                 if case.is_tumbler:
                     _report(run_dir)       # a failed run's report covers the times it reached, and says so
             if case.is_silo and (run_dir / "outlet.csv").is_file():

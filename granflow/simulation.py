@@ -46,7 +46,7 @@ def output_expressions(model, names):
             "shear_rate": lambda: mix.shear, "inertial_number": mix.inertial_number,
             "mean_diameter": lambda: mix.diameter,
             "u_lab": lambda: frames.lab_velocity(
-                ctx.fields.u.now, ctx.const(frames.tumbler_rotation(case.operation.rotation_speed)), ctx.ops.x)}
+                ctx.fields.u.now, ctx.const(frames.tumbler_rotation(frames.solved_rotation_speed(case))), ctx.ops.x)}
     return {name: make[name]() for name in names}
 
 

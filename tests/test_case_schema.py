@@ -134,6 +134,10 @@ MALFORMED = [
     ("shock_capturing_without_supg", "scene: {family: silo}\nmaterial: {fine_diameter: 0.001, coarse_diameter: "
      "0.002}\nphysics: {segregation: true, segregation_params: {shock_capturing: 1.0}}\n", [],
      "physics.segregation_params.shock_capturing", "supg"),
+    ("lab_frame_double_cone", "scene: {family: sdc}\noperation: {frame: lab}\n", [], "operation.frame",
+     "circular drum"),
+    ("lab_frame_coriolis", DRUM + "operation: {frame: lab}\nphysics: {coriolis: true}\n", [], "physics.coriolis",
+     "inertial"),
     ("fraction_without_segregation", DRUM + "physics: {segregation_params: {interface_transport: fraction}}\n", [],
      "physics.segregation_params.interface_transport", "segregation"),
 ]

@@ -25,7 +25,7 @@ def residual(ctx, mix):
     # Buoyant weight: p is the pressure above the air's hydrostatic pressure, so air at rest carries
     # no load (and the air pressure relief below cannot make it fall).
     body = (rho - mix.rho_a) * ctx.gravity
-    if case.is_tumbler:
+    if case.is_tumbler and case.operation.frame == "tumbler":          # the lab frame is inertial
         omega_z = ctx.const(frames.tumbler_rotation(case.operation.rotation_speed))
         if case.physics.coriolis:
             body += frames.coriolis_force(rho, omega_z, u)
@@ -64,10 +64,13 @@ def side_wall_friction(ctx, mix, u):
 
 
 def wall_slip(ctx, mix, u, p, v, q):
-    """Navier slip u_t = lambda du_t/dn with u.n = 0 by symmetric Nitsche on `wall` facets.
+    """Navier slip (u - u_w)_t = lambda du_t/dn with (u - u_w).n = 0 by symmetric Nitsche on `wall` facets.
 
-    The tangential traction is -(eta/lambda) u_t, so slip vanishes where granular (eta large) and the
-    wall is free slip where only air touches it (eta -> eta_a).
+    The tangential traction is -(eta/lambda) (u - u_w)_t, so slip vanishes where granular (eta large) and
+    the wall is free slip where only air touches it (eta -> eta_a). u_w is the wall's velocity in the solved
+    frame (frames.wall_velocity): 0, or a lab-frame drum's Omega x x. On the mesh's polygon Omega x x.n is
+    not 0 (it is linear along a chord of the circle, 0 at its midpoint, so no facet carries a net flux): the
+    wall turns as the polygon would, and a rigidly turning bed satisfies the condition exactly.
     """
     case, ops = ctx.case, ctx.ops
     n2 = ufl.FacetNormal(ctx.mesh)
@@ -75,8 +78,9 @@ def wall_slip(ctx, mix, u, p, v, q):
     ds = ctx.ds("wall")
     w = ops.weight
 
-    un, vn = ufl.dot(u, n2), ufl.dot(v, n2)
-    ut, vt = u - un * n2, v - vn * n2
+    slip = u - frames.wall_velocity(case, ops.x)            # the velocity relative to the wall
+    un, vn = ufl.dot(slip, n2), ufl.dot(v, n2)
+    ut, vt = slip - un * n2, v - vn * n2
     sigma_nn = ufl.dot(n, ufl.dot(mix.stress(u, p), n))
     tau_nn = ufl.dot(n, ufl.dot(mix.stress(v, q), n))
     slip_length = ctx.const(case.material.slip_ratio) * mix.diameter
@@ -142,7 +146,10 @@ class Flow(Block):
         return {"u": sc.velocity, "p": sc.density * sc.gravity * sc.length}
 
     def initial_values(self, case, level, solved):
-        """At rest, the pressure hydrostatic below the fill level."""
+        """At rest in the tumbler (a lab-frame drum: turning with its wall, Omega x x), the pressure
+        hydrostatic below the fill level."""
         rho, g = case.material.density, case.physics.gravity
-        return {"u": lambda x: np.zeros((2, x.shape[1])),
+        omega_z = frames.tumbler_rotation(case.operation.rotation_speed) if case.is_tumbler else 0.0
+        lab = case.is_tumbler and case.operation.frame == "lab"
+        return {"u": lambda x: omega_z * np.vstack([-x[1], x[0]]) if lab else np.zeros((2, x.shape[1])),
                 "p": lambda x: rho * g * np.maximum(level - x[1], 0.0)}

@@ -220,7 +220,7 @@ class Model:
         """Time-dependent data at the new time level t: rotating gravity (eq. 3.8-3.9)."""
         self.time.value = t
         if self.case.is_tumbler:
-            self.gravity.value[:] = frames.gravity_vector(t, self.case.operation.rotation_speed,
+            self.gravity.value[:] = frames.gravity_vector(t, frames.solved_rotation_speed(self.case),
                                                           self.case.physics.gravity)
         for hook in self.time_hooks:      # after gravity: imposed data may override it
             hook(t)

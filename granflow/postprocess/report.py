@@ -9,6 +9,7 @@ from typing import Dict, List
 
 import numpy as np
 
+from .. import frames
 from ..case import load_case
 from ..output import json_text
 from ..output.table import write_rows
@@ -33,6 +34,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
         raise ValueError(f"{run_dir}: no tumbler report: it needs the fields {', '.join(REPORT_FIELDS)} and "
                          f"output.fields = {case.output.fields} leaves out {', '.join(missing)}")
     omega, d = case.operation.rotation_speed, case.material.diameter
+    turning = frames.solved_rotation_speed(case)           # 0: solved in the lab frame
     measured = None
     if case.output.data is not None:
         measured, source = read_columns(Path(case.output.data), ("fraction", "depth", "u_parallel"))
@@ -45,7 +47,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     area0 = None
     for i, t in enumerate(series.times):
         values = series.at(i)
-        xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, t, omega)
+        xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, t, turning)
         lab = dict(values, u_lab=vec["u_lab"])
         surface = main_surface(xl, series.cells, values["phi"])
         layer = active_layer(xl, series.cells, lab, surface, omega)
@@ -89,7 +91,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     if run.get("status") not in (None, "completed"):
         summary["warnings"].append(f"the run {run['status']} at t = {run.get('time', t_end):.4g} s "
                                    f"({run.get('message', '')}): the measures cover 0-{t_end:g} s only")
-    _plots(run_dir, rows, profiles, series, omega, fractions)
+    _plots(run_dir, rows, profiles, series, turning, fractions)
     if measured is not None:
         summary["data_comparison"] = _compare_profiles(run_dir, profiles, measured, source)
     (run_dir / "report.json").write_text(json_text.dumps(summary))
@@ -126,7 +128,7 @@ def _label_profile_axes(ax) -> None:
     ax.set_ylabel("-depth below the surface [m]")
 
 
-def _plots(run_dir: Path, rows, profiles, series, omega, fractions) -> None:
+def _plots(run_dir: Path, rows, profiles, series, turning, fractions) -> None:
     import matplotlib.tri as mtri
 
     from .plots import pyplot, save
@@ -150,7 +152,7 @@ def _plots(run_dir: Path, rows, profiles, series, omega, fractions) -> None:
     ax.set_title(f"t = {last:.2f} s (thesis fig. 3.6)")
     save(fig, run_dir, f"profiles_{last:.2f}.png")
     values = series.at(len(series.times) - 1)
-    xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, last, omega)
+    xl, vec = to_lab(series.x, {"u_lab": values["u_lab"]}, last, turning)
     tri = mtri.Triangulation(xl[:, 0], xl[:, 1], series.cells)
     speed = np.linalg.norm(vec["u_lab"], axis=1) * (values["phi"] > 0.5)
     fig, ax = plt.subplots(figsize=(6, 5))
