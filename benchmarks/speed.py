@@ -50,9 +50,12 @@ LEVERS = {
     "air relief from the new phi": (["solver.air_relief_lagged=false"], {}, 1),      # the drum only (M1a)
     "max_iterations 12": (["solver.max_iterations=12"], {}, 1),
     "bt line search": (["solver.petsc_options.snes_linesearch_type=bt"], {}, 1),
+    "frame lab": (["operation.frame=lab"], {}, 1),                                   # the drum only
+    "frame lab, dt_max 0.25 s": (["operation.frame=lab", "time.dt_max=0.25"], {}, 1),
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 12", "error control 1e-2"],
-               "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2"]}
+               "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
+                        "frame lab", "frame lab, dt_max 0.25 s"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
 

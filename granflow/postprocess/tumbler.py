@@ -27,6 +27,7 @@ class Surface:
 
 
 def to_lab(x: np.ndarray, vectors: Dict[str, np.ndarray], t: float, omega: float):
+    """Coordinates and vectors of a frame turning at omega (frames.solved_rotation_speed) in the lab's axes."""
     R = rotation_matrix(frames.lab_rotation_angle(t, omega))
     return x @ R.T, {k: v @ R.T for k, v in vectors.items()}
 
@@ -100,7 +101,8 @@ def active_depth(s: np.ndarray, ux: np.ndarray) -> Optional[float]:
 
 def surface_measures(x, cells, values: Dict[str, np.ndarray], t: float, omega: float,
                      fractions=(0.2, 0.5, 0.8)) -> Dict[str, object]:
-    """Chord, angle and the profiles' active depths at the given fractions, in the lab frame."""
+    """Chord, angle and the profiles' active depths at the given fractions, in the lab frame; omega is the
+    rotation speed of the frame the fields were solved in (frames.solved_rotation_speed: 0 in the lab's)."""
     xl, vec = to_lab(x, {"u_lab": values["u_lab"]}, t, omega)
     surface = main_surface(xl, cells, values["phi"])
     out: Dict[str, object] = {"t": t, "chord_length": surface.length, "angle_deg": surface.angle_deg,
