@@ -4,11 +4,17 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 from typing import List, Optional
 
-from .case import CaseError, load_case
+# Before numpy or PETSc loads OpenBLAS: its threads spin on MUMPS's small fronts (the speed benchmark's
+# "OpenBLAS 2 threads" rows: 2.7x the wall time of one thread), and under mpirun they oversubscribe the
+# cores. The user's own setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from .case import CaseError, load_case  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:
