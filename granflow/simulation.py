@@ -7,6 +7,7 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time as wallclock
 from pathlib import Path
@@ -57,6 +58,7 @@ class Run:
         self.case, self.comm, self.quiet = case, comm, quiet
         self.run_dir = Path(run_dir) if run_dir is not None else case.run_dir
         self.wall0 = wallclock.time()
+        self.load0 = os.getloadavg()[0]          # what else the machine ran (the summary's cost context)
         self._last_progress = -math.inf
         self.model = model if model is not None else Model(case, build_mesh(case, comm, mesh_cache))
         self.scene = self.model.scene
@@ -269,7 +271,11 @@ class Run:
         summary = {
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
             "end_time": t_end,
-            "wall_time": wallclock.time() - self.wall0, "cells": self.cells, "dofs": self.dofs,
+            "wall_time": wallclock.time() - self.wall0,
+            "cpu_time": self.comm.allreduce(wallclock.process_time(), op=MPI.SUM),   # every rank's, summed
+            "machine": {"cpus": os.cpu_count(), "load_average_start": self.load0,
+                        "load_average_end": os.getloadavg()[0]},
+            "cells": self.cells, "dofs": self.dofs,
             "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step,
             "rejected_steps": stepper.rejected_total,
             "newton_iterations_total": stepper.newton_total,

@@ -51,6 +51,7 @@ def test_run_outputs(tmp_path):
     assert summary["blocks"] == ["flow", "temperature", "interface"]
     assert abs(summary["granular_volume"]["relative_error"]) < 1e-10
     assert summary["dofs"] > 0 and summary["cells"] > 0 and summary["ranks"] == 1
+    assert 0 < summary["cpu_time"] and summary["machine"]["cpus"] >= 1 and summary["machine"]["load_average_end"] >= 0
     assert (out / "case.yaml").is_file() and (out / "steps.csv").is_file()
     fields = last_fields(out)
     assert set(fields) == {"u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number"}
