@@ -9,6 +9,12 @@ from pathlib import Path
 OUT = Path(__file__).resolve().parent / "results"
 
 
+# The tumbler figures made before the air relief (M1a) was lagged (solver.air_relief_lagged, default true since
+# the relief change): benchmarks not re-run since pin the old setting so that they regenerate their tables.
+# On the drum's revolution the lag moved h/d by +0.12 d and the angle by -0.03 deg (results/speed_full.csv).
+RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
+
+
 def _number(v):
     try:
         return float(v) if v not in ("", None) else math.nan

@@ -31,7 +31,7 @@ import sys
 import numpy as np
 import yaml
 
-from _results import OUT, read_csv, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, read_csv, write_table
 
 from granflow.case import load_case
 from granflow.postprocess.fields import FieldSeries
@@ -97,7 +97,8 @@ def dem_balance(mu_s, W):
 def run(name, overrides, collect):
     folder = OUT / "dem_side_walls" / name
     if not collect:
-        common = {"physics.rheology.law": "mu_I", "time.end_time": END, "output.interval": INTERVAL}
+        common = {"physics.rheology.law": "mu_I", "time.end_time": END, "output.interval": INTERVAL,
+                  RELIEF_FROM_NEW_PHI.split("=")[0]: RELIEF_FROM_NEW_PHI.split("=")[1]}
         sets = {**(common if scene_of(name) == "drum" else {}), **overrides}
         cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES[scene_of(name)]), "--out", str(folder), "--overwrite",
                "--quiet"] + [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from _results import OUT, plot_series, read_csv, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, plot_series, read_csv, write_table
 from granflow.case import load_case
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,6 +41,8 @@ def run(scene, law, extra, collect):
     if not collect:
         cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES[scene]), "--out", str(folder), "--overwrite",
                "--set", f"physics.rheology.law={law}"] + [a for s in extra for a in ("--set", s)]
+        if scene == "drum":
+            cmd += ["--set", RELIEF_FROM_NEW_PHI]
         subprocess.run(cmd, check=False, cwd=ROOT)
     return folder
 

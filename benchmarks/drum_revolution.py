@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _results import OUT, plot_series, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, plot_series, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -23,7 +23,7 @@ def run(speed, size, folder, extra):
     cmd = [sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / "drum.yaml"), "--quiet",
            "--out", str(folder), "--overwrite", "--set", f"operation.rotation_speed={speed}", "--set", f"scene.mesh.size={size}",
            "--set", "scene.mesh.surface_size=null", "--set", f"time.end_time={end}",
-           "--set", f"output.interval={end / 20}"] + [a for e in extra for a in ("--set", e)]
+           "--set", f"output.interval={end / 20}", "--set", RELIEF_FROM_NEW_PHI] + [a for e in extra for a in ("--set", e)]
     subprocess.run(cmd, cwd=ROOT, check=False)
     return json.loads((folder / "summary.json").read_text())
 

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _results import OUT, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,7 +41,8 @@ def main():
         folder = OUT / "regularisation" / name.replace("=", "_")
         cmd = [sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / "drum.yaml"), "--quiet",
                "--out", str(folder), "--overwrite", "--set", f"scene.mesh.size={args.size}", "--set", f"time.end_time={end}",
-               "--set", f"operation.rotation_speed={args.omega}", "--set", f"output.interval={end / 20}"]
+               "--set", f"operation.rotation_speed={args.omega}", "--set", f"output.interval={end / 20}",
+               "--set", RELIEF_FROM_NEW_PHI]
         for s in sets:
             cmd += ["--set", s]
         subprocess.run(cmd, cwd=ROOT, check=False, capture_output=True)

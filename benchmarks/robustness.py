@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from _results import OUT, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.yaml"))
@@ -52,7 +52,8 @@ def main():
         for law in a.laws:
             folder = OUT / "robustness" / (f"{name}_{law}" + ("_full" if a.full else ""))
             if not a.collect and not covered(folder, window):
-                end = [] if a.full else ["--set", f"time.end_time={window}"]
+                # the whole runs (60 s tumblers) were made before the relief was lagged: pinned
+                end = ["--set", RELIEF_FROM_NEW_PHI] if a.full else ["--set", f"time.end_time={window}"]
                 subprocess.run([sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / f"{name}.yaml"),
                                 "--out", str(folder), "--overwrite", "--set", f"physics.rheology.law={law}"] + end,
                                check=False, cwd=ROOT, stdout=subprocess.DEVNULL)

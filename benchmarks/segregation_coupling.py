@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from _results import OUT, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
@@ -35,7 +35,7 @@ def main():
     args = ap.parse_args()
     out = OUT / "coupling"
     vary = ["solver.coupling=monolithic,split"]
-    drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM, out)
+    drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM + [RELIEF_FROM_NEW_PHI], out)
     silo = plan([str(ROOT / "cases" / "silo_funnel.yaml")], vary, [], out)
     run_members(drum + silo, args.jobs)
     rows = []

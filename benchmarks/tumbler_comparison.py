@@ -18,7 +18,7 @@ import math
 import shutil
 from pathlib import Path
 
-from _results import OUT, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
 
 from granflow.sweep import plan, run_members, write_results
 
@@ -33,7 +33,7 @@ def thesis_values():
 
 def tumblers(jobs, extra, collect=False):
     out = OUT / "tumblers"
-    common = list(extra)
+    common = list(extra) + [RELIEF_FROM_NEW_PHI]
     cases = [str(ROOT / "cases" / f"{n}.yaml") for n in ("drum", "sdc", "adc")]
     members = plan(cases, [], common, out)
     if not collect:
@@ -67,7 +67,8 @@ def speeds(jobs, extra):
     # two revolutions at every speed: the end time follows omega, so each speed is planned on its own
     members = [m for w in SPEEDS for m in plan([str(ROOT / "cases" / "drum.yaml")], [f"operation.rotation_speed={w}"],
                                               [f"time.end_time={4 * math.pi / w}",
-                                               f"output.interval={2 * math.pi / w / 20}"] + extra, out)]
+                                               f"output.interval={2 * math.pi / w / 20}", RELIEF_FROM_NEW_PHI]
+                                              + extra, out)]
     run_members(members, jobs)
     result = write_results(members, out)
     rows = [{k: r.get(k) for k in ("operation.rotation_speed", "status", "time", "wall_time", "cells", "steps",
