@@ -1,6 +1,7 @@
 """The drum in its own frame against the lab frame (operation.frame), on three meshes (not a test).
 
-One revolution (21 s at 0.3 rad/s) of cases/drum.yaml in each frame on each mesh size: cost (wall time,
+One revolution (21 s at 0.3 rad/s) of cases/drum.yaml in each frame on each mesh size (6 and 4.2 mm; at 3 mm the
+first avalanche took steps of 3e-4 s in the lab frame and the runs were stopped for time): cost (wall time,
 cells, steps, rejected steps, Newton iterations) and the rolling bed's measures averaged over its last
 quarter revolution (t >= 15.75 s, after the first avalanche): surface angle, mid-chord active depth h/d,
 flowing-layer depth and surface speed on the line through the axis, passive departure. Which frame's answer
@@ -56,7 +57,7 @@ def row(frame, size):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sizes", type=float, nargs="+", default=[0.006, 0.0042, 0.003])
+    ap.add_argument("--sizes", type=float, nargs="+", default=[0.006, 0.0042])
     ap.add_argument("--frames", nargs="+", default=["tumbler", "lab"])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--collect", action="store_true", help="read the run folders, run nothing")

@@ -16,6 +16,7 @@ angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
 
     .venv/bin/python benchmarks/speed.py [--scenes silo drum] [--levers ...] [--scaling] [--collect]
     .venv/bin/python benchmarks/speed.py --full [--scenes silo drum] [--levers ...] [--collect]
+    .venv/bin/python benchmarks/speed.py --profile [--scenes silo drum]     # results/speed_profile.csv
 """
 import argparse
 import json
@@ -171,6 +172,44 @@ def full_runs(scene, levers, collect):
     return rows
 
 
+# the profile's groups: where a step's time goes (function name -> group), read from cProfile's own-time table
+PROFILE_GROUPS = {"solve": "SNES: LU factorisation and solve, line search (PETSc's own time)",
+                  "assemble_matrix": "Jacobian assembly", "assemble_vector": "residual assembly",
+                  "apply_lifting": "residual: lifting of the strong conditions",
+                  "pack_coefficients": "packing the forms' coefficients"}
+
+
+def profile(scene, window):
+    """cProfile of one run of the scene's window: results/speed_profile.{csv,json}, the own time of the
+    groups above and the rest (Python, outputs, start-up), with call counts."""
+    import pstats
+    folder = OUT / "speed" / f"{scene}_profile"
+    stats_file = folder.parent / f"{scene}_profile.pstats"
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "cProfile", "-o", str(stats_file), "-m", "granflow.cli", "run", str(CASES[scene]),
+           "--out", str(folder), "--overwrite", "--quiet", "--set", f"time.end_time={window}"]
+    subprocess.run(cmd, cwd=ROOT, check=False, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+                   stdout=subprocess.DEVNULL)
+    st = pstats.Stats(str(stats_file)).stats          # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
+    total = sum(v[2] for v in st.values())
+    groups = {g: [0, 0.0] for g in PROFILE_GROUPS.values()}
+    for (_, _, name), (_, calls, own, _, _) in st.items():
+        g = PROFILE_GROUPS.get(name)
+        if g is not None:
+            groups[g][0] += calls
+            groups[g][1] += own
+    s = json.loads((folder / "summary.json").read_text())
+    rows = [{"scene": scene, "window_s": window, "part": g, "calls": c, "seconds": t, "share": t / total}
+            for g, (c, t) in groups.items()]
+    rest = total - sum(t for _, t in groups.values())
+    rows.append({"scene": scene, "window_s": window, "part": "the rest: Python, outputs, diagnostics, start-up",
+                 "calls": "", "seconds": rest, "share": rest / total})
+    for r in rows:
+        r.update(cells=s["cells"], dofs=s["dofs"], steps=s["steps"], newton_total=s["newton_iterations_total"],
+                 profiled_total_s=total)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", nargs="+", default=["silo", "drum"])
@@ -181,7 +220,14 @@ def main():
     ap.add_argument("--collect", action="store_true")
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--reuse", action="store_true", help="keep the run folders that hold a finished run")
+    ap.add_argument("--profile", action="store_true", help="only profile each scene's window (cProfile)")
     a = ap.parse_args()
+    if a.profile:
+        rows = []
+        for scene in a.scenes:
+            rows += profile(scene, a.silo_window if scene == "silo" else a.drum_window)
+        write_table("speed_profile", rows)
+        return
     global REUSE
     REUSE = a.reuse
     if a.full:
