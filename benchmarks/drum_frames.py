@@ -1,4 +1,4 @@
-"""The drum in its own frame against the lab frame (operation.frame), on three meshes (not a test).
+"""The drum in its own frame against the lab frame (operation.frame), on two meshes (not a test).
 
 One revolution (21 s at 0.3 rad/s) of cases/drum.yaml in each frame on each mesh size (6 and 4.2 mm; at 3 mm the
 first avalanche took steps of 3e-4 s in the lab frame and the runs were stopped for time): cost (wall time,
@@ -8,7 +8,7 @@ flowing-layer depth and surface speed on the line through the axis, passive depa
 moves less with the mesh says which discretisation error is the larger. Writes
 results/drum_frames.{csv,json,png}; run folders in results/drum_frames/.
 
-    .venv/bin/python benchmarks/drum_frames.py [--sizes 0.006 0.0042 0.003] [--frames tumbler lab]
+    .venv/bin/python benchmarks/drum_frames.py [--sizes 0.006 0.0042] [--frames tumbler lab]
         [--jobs 2] [--collect]
 """
 import argparse
