@@ -172,32 +172,34 @@ def full_runs(scene, levers, collect):
     return rows
 
 
-# the profile's groups: where a step's time goes (function name -> group), read from cProfile's own-time table
-PROFILE_GROUPS = {"solve": "SNES: LU factorisation and solve, line search (PETSc's own time)",
-                  "assemble_matrix": "Jacobian assembly", "assemble_vector": "residual assembly",
-                  "apply_lifting": "residual: lifting of the strong conditions",
-                  "pack_coefficients": "packing the forms' coefficients"}
+# the profile's groups: where a step's time goes (a piece of cProfile's function name -> group), own times
+PROFILE_GROUPS = {"'solve' of 'petsc4py.PETSc.SNES'": "SNES: LU factorisation and solve, line search (PETSc's own time)",
+                  "dolfinx.cpp.fem.petsc.assemble_matrix": "Jacobian assembly",
+                  "dolfinx.cpp.fem.assemble_vector": "residual assembly",
+                  "dolfinx.cpp.fem.apply_lifting": "residual: lifting of the strong conditions",
+                  "dolfinx.cpp.fem.pack_coefficients": "packing the forms' coefficients"}
 
 
-def profile(scene, window):
+def profile(scene, window, collect):
     """cProfile of one run of the scene's window: results/speed_profile.{csv,json}, the own time of the
     groups above and the rest (Python, outputs, start-up), with call counts."""
     import pstats
     folder = OUT / "speed" / f"{scene}_profile"
     stats_file = folder.parent / f"{scene}_profile.pstats"
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [sys.executable, "-m", "cProfile", "-o", str(stats_file), "-m", "granflow.cli", "run", str(CASES[scene]),
-           "--out", str(folder), "--overwrite", "--quiet", "--set", f"time.end_time={window}"]
-    subprocess.run(cmd, cwd=ROOT, check=False, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
-                   stdout=subprocess.DEVNULL)
+    if not collect:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        cmd = [sys.executable, "-m", "cProfile", "-o", str(stats_file), "-m", "granflow.cli", "run",
+               str(CASES[scene]), "--out", str(folder), "--overwrite", "--quiet", "--set", f"time.end_time={window}"]
+        subprocess.run(cmd, cwd=ROOT, check=False, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+                       stdout=subprocess.DEVNULL)
     st = pstats.Stats(str(stats_file)).stats          # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
     total = sum(v[2] for v in st.values())
     groups = {g: [0, 0.0] for g in PROFILE_GROUPS.values()}
     for (_, _, name), (_, calls, own, _, _) in st.items():
-        g = PROFILE_GROUPS.get(name)
-        if g is not None:
-            groups[g][0] += calls
-            groups[g][1] += own
+        for piece, g in PROFILE_GROUPS.items():
+            if piece in name:
+                groups[g][0] += calls
+                groups[g][1] += own
     s = json.loads((folder / "summary.json").read_text())
     rows = [{"scene": scene, "window_s": window, "part": g, "calls": c, "seconds": t, "share": t / total}
             for g, (c, t) in groups.items()]
@@ -206,7 +208,7 @@ def profile(scene, window):
                  "calls": "", "seconds": rest, "share": rest / total})
     for r in rows:
         r.update(cells=s["cells"], dofs=s["dofs"], steps=s["steps"], newton_total=s["newton_iterations_total"],
-                 profiled_total_s=total)
+                 profiled_total_s=total, load_average_start=s.get("machine", {}).get("load_average_start"))
     return rows
 
 
@@ -225,7 +227,7 @@ def main():
     if a.profile:
         rows = []
         for scene in a.scenes:
-            rows += profile(scene, a.silo_window if scene == "silo" else a.drum_window)
+            rows += profile(scene, a.silo_window if scene == "silo" else a.drum_window, a.collect)
         write_table("speed_profile", rows)
         return
     global REUSE
