@@ -538,8 +538,8 @@ SOLVER: Dict[str, Any] = {
     "air_relief_lagged": B(True, "closed tumblers: the air pressure relief (M1a) acts where the last accepted step's "
                            "phi is below material.air_relief_fraction, not the new phi's: the continuity rows are "
                            "then linear in the step's unknowns; false: decided by the new phi inside Newton",
-                           source="benchmarks/speed.py: the drum's Newton iterations 2.78 -> 1.93 a step over 3 s "
-                                  "(docs/validation.md#speed)"),
+                           source="benchmarks/speed.py --full: the drum's revolution in 3904 Newton iterations "
+                                  "against 4720 (docs/validation.md#speed)"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),
