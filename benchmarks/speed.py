@@ -226,20 +226,24 @@ def readme_table(readme):
         return data["rows"] if isinstance(data, dict) else data
 
     def machine(folder):
-        m = json.loads((folder / "summary.json").read_text()).get("machine")
+        """(CPU time, machine) from the run's summary; runs of versions before they were recorded say so."""
+        s = json.loads((folder / "summary.json").read_text())
+        m = s.get("machine")
         if m is None:
-            return "2 cores shared by 2–4 benchmark runs (load not recorded)"
-        return f"{m['cpus']} cores, load average {m['load_average_start']:.1f} at the start"
+            return "—", "2 cores shared by 2–4 benchmark runs (load not recorded)"
+        return f"{s['cpu_time']:.0f} s", f"{m['cpus']} cores, load average {m['load_average_start']:.1f} at the start"
 
     shown = {("silo", "defaults"): "`cases/silo_funnel.yaml`, the whole discharge",
              ("drum", "defaults"): "`cases/drum.yaml`, one revolution (21 s)",
              ("drum", "frame lab"): "the same drum with `operation.frame: lab` (its h/d differs: docs/validation.md#speed)"}
     runs = [(shown[(r["scene"], r["lever"])], r, OUT / "speed" / f"{r['scene']}_full_{r['lever'].replace(' ', '_')}")
             for r in table("speed_full") if (r["scene"], r["lever"]) in shown]
-    lines = ["| run | cells | wall time | steps (rejected) | Newton iterations | machine |", "|---|---|---|---|---|---|"]
+    lines = ["| run | cells | wall time | CPU time | steps (rejected) | Newton iterations | machine |",
+             "|---|---|---|---|---|---|---|"]
     for what, r, folder in runs:
-        lines.append(f"| {what} | {r['cells']} | {r['wall_time']:.0f} s | {r['steps']} ({r['rejected_steps']}) | "
-                     f"{r['newton_total']} | {machine(folder)} |")
+        cpu, where = machine(folder)
+        lines.append(f"| {what} | {r['cells']} | {r['wall_time']:.0f} s | {cpu} | {r['steps']} ({r['rejected_steps']}) "
+                     f"| {r['newton_total']} | {where} |")
     text = Path(readme).read_text()
     start, end = text.index(README_MARKERS[0]) + len(README_MARKERS[0]), text.index(README_MARKERS[1])
     Path(readme).write_text(text[:start] + "\n" + "\n".join(lines) + "\n" + text[end:])

@@ -93,6 +93,7 @@ physics:
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
+  frame: tumbler
   outlet_mode: rate
   outlet_rate: null
   planar_depth: null
