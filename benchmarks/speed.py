@@ -244,9 +244,8 @@ def readme_table(readme):
         cpu, where = machine(folder)
         lines.append(f"| {what} | {r['cells']} | {r['wall_time']:.0f} s | {cpu} | {r['steps']} ({r['rejected_steps']}) "
                      f"| {r['newton_total']} | {where} |")
-    text = Path(readme).read_text()
-    start, end = text.index(README_MARKERS[0]) + len(README_MARKERS[0]), text.index(README_MARKERS[1])
-    Path(readme).write_text(text[:start] + "\n" + "\n".join(lines) + "\n" + text[end:])
+    from granflow.output.generated import replace_section
+    replace_section(readme, README_MARKERS, "\n".join(lines) + "\n")
 
 
 def main():

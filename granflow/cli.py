@@ -134,9 +134,8 @@ def _schema(readme: Optional[str]) -> int:
     if readme is None:
         sys.stdout.write(table)
         return 0
-    text = Path(readme).read_text()
-    start, end = text.index(MARKERS[0]) + len(MARKERS[0]), text.index(MARKERS[1])
-    Path(readme).write_text(text[:start] + "\n" + table + text[end:])
+    from .output.generated import replace_section
+    replace_section(readme, MARKERS, table)
     return 0
 
 
