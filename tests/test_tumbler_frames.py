@@ -10,7 +10,7 @@ import csv
 
 from conftest import CASES, run_cli
 
-END = 1.5                  # s: the surface turned to ~26 degrees, before the first avalanche
+END = 1.5                  # s: the drum has turned 26 degrees, before the first avalanche
 DT = 0.01
 COARSE = ["--set", "scene.mesh.size=0.015", "--set", "scene.mesh.surface_size=null",
           "--set", "physics.rheology.theta_initial=1.2",
