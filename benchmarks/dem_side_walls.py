@@ -98,7 +98,7 @@ def run(name, overrides, collect):
     folder = OUT / "dem_side_walls" / name
     if not collect:
         common = {"physics.rheology.law": "mu_I", "time.end_time": END, "output.interval": INTERVAL,
-                  RELIEF_FROM_NEW_PHI.split("=")[0]: RELIEF_FROM_NEW_PHI.split("=")[1]}
+                  **dict([RELIEF_FROM_NEW_PHI.split("=", 1)])}
         sets = {**(common if scene_of(name) == "drum" else {}), **overrides}
         cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES[scene_of(name)]), "--out", str(folder), "--overwrite",
                "--quiet"] + [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]

@@ -22,9 +22,11 @@ from pathlib import Path
 
 from _results import OUT, plot_series, read_csv, write_table
 
+from granflow.case import load_case
+
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "drum.yaml"
-REVOLUTION = 2 * math.pi / 0.3                 # s, the case's rotation speed
+REVOLUTION = 2 * math.pi / abs(load_case(CASE).operation.rotation_speed)      # s
 STEADY_FROM = 0.75 * REVOLUTION                # the last quarter revolution
 MEASURES = ("angle_deg", "h_over_d_0.5L", "flowing_layer_depth", "surface_speed", "passive_departure")
 

@@ -30,11 +30,15 @@ def solved_rotation_speed(case) -> float:
     return case.operation.rotation_speed if case.operation.frame == "tumbler" else 0.0
 
 
+def wall_rotation(case) -> float:
+    """z-component of the wall's angular velocity in the solved frame: the tumbler's Omega_z less the solved
+    frame's own, so 0 in the tumbler frame and Omega_z = -omega in the lab's."""
+    return tumbler_rotation(case.operation.rotation_speed) - tumbler_rotation(solved_rotation_speed(case))
+
+
 def wall_velocity(case, x):
-    """The wall's velocity in the solved frame: Omega x x in the lab frame, 0 in the tumbler's (a UFL vector)."""
-    if case.operation.frame == "tumbler":
-        return ufl.as_vector([0.0 * x[0], 0.0 * x[0]])
-    return cross_z(tumbler_rotation(case.operation.rotation_speed), x)
+    """The wall's velocity in the solved frame, wall_rotation e_z x x (a UFL vector; 0 in the tumbler frame)."""
+    return cross_z(wall_rotation(case), x)
 
 
 def tumbler_rotation(omega: float) -> float:

@@ -25,8 +25,8 @@ def residual(ctx, mix):
     # Buoyant weight: p is the pressure above the air's hydrostatic pressure, so air at rest carries
     # no load (and the air pressure relief below cannot make it fall).
     body = (rho - mix.rho_a) * ctx.gravity
-    if case.is_tumbler and case.operation.frame == "tumbler":          # the lab frame is inertial
-        omega_z = ctx.const(frames.tumbler_rotation(case.operation.rotation_speed))
+    if case.is_tumbler:             # the solved frame's own rotation: 0 in the lab frame, which is inertial
+        omega_z = ctx.const(frames.tumbler_rotation(frames.solved_rotation_speed(case)))
         if case.physics.coriolis:
             body += frames.coriolis_force(rho, omega_z, u)
         if case.physics.centrifugal:
@@ -149,7 +149,6 @@ class Flow(Block):
         """At rest in the tumbler (a lab-frame drum: turning with its wall, Omega x x), the pressure
         hydrostatic below the fill level."""
         rho, g = case.material.density, case.physics.gravity
-        omega_z = frames.tumbler_rotation(case.operation.rotation_speed) if case.is_tumbler else 0.0
-        lab = case.is_tumbler and case.operation.frame == "lab"
-        return {"u": lambda x: omega_z * np.vstack([-x[1], x[0]]) if lab else np.zeros((2, x.shape[1])),
+        omega_z = frames.wall_rotation(case) if case.is_tumbler else 0.0          # at rest relative to the wall
+        return {"u": lambda x: omega_z * np.vstack([-x[1], x[0]]),
                 "p": lambda x: rho * g * np.maximum(level - x[1], 0.0)}
