@@ -1,18 +1,37 @@
 """Shared by the benchmarks: where results go, how a table is written (CSV + JSON) and read."""
 import csv
 import math
+import os
+import shutil
+import subprocess
+import sys
 
 from granflow.output import json_text
 from granflow.output.table import write_rows
 from pathlib import Path
 
 OUT = Path(__file__).resolve().parent / "results"
+ROOT = OUT.parents[1]
 
 
 # The tumbler figures made before the air relief (M1a) was lagged (solver.air_relief_lagged, default true since
 # the relief change): benchmarks not re-run since pin the old setting so that they regenerate their tables.
 # On the drum's revolution the lag moved h/d by +0.12 d and the angle by -0.03 deg (results/speed_full.csv).
 RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
+
+
+def run_granflow(case, folder, sets=(), *, quiet=True, silent=False, ranks=1, env=None, wait=True, profile=None):
+    """`granflow run case --out folder --overwrite --set s ...` from the repository's root, with this
+    interpreter: --quiet unless quiet is false, its standard output dropped when silent, on `ranks` MPI ranks,
+    `env` added to the environment, under cProfile writing `profile` when given. Returns the finished
+    process, or the running one when wait is false."""
+    cmd = [sys.executable] + (["-m", "cProfile", "-o", str(profile)] if profile else [])
+    cmd += ["-m", "granflow.cli", "run", str(case), "--out", str(folder), "--overwrite"]
+    cmd += (["--quiet"] if quiet else []) + [a for s in sets for a in ("--set", s)]
+    if ranks > 1:
+        cmd = [shutil.which("mpirun"), "-n", str(ranks)] + (["--allow-run-as-root"] if os.geteuid() == 0 else []) + cmd
+    options = dict(cwd=ROOT, env={**os.environ, **(env or {})}, stdout=subprocess.DEVNULL if silent else None)
+    return subprocess.run(cmd, check=False, **options) if wait else subprocess.Popen(cmd, **options)
 
 
 def _number(v):

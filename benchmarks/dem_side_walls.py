@@ -25,13 +25,11 @@ row at the contacts' 0.4 is in results/dem_validation.csv). Writes results/dem_s
 import argparse
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import yaml
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, read_csv, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, read_csv, run_granflow, write_table
 
 from granflow.case import load_case
 from granflow.postprocess.fields import FieldSeries
@@ -100,9 +98,7 @@ def run(name, overrides, collect):
         common = {"physics.rheology.law": "mu_I", "time.end_time": END, "output.interval": INTERVAL,
                   **dict([RELIEF_FROM_NEW_PHI.split("=", 1)])}
         sets = {**(common if scene_of(name) == "drum" else {}), **overrides}
-        cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES[scene_of(name)]), "--out", str(folder), "--overwrite",
-               "--quiet"] + [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
-        subprocess.run(cmd, check=False)
+        run_granflow(CASES[scene_of(name)], folder, [f"{k}={v}" for k, v in sets.items()])
     return folder
 
 

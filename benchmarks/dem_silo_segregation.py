@@ -20,11 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from _results import OUT, plot_series, read_csv, write_table
+from _results import OUT, ROOT, plot_series, read_csv, write_table
 from granflow.case import load_case
 from dem_validation import DEM, LIGGGHTS_WALL, diffusion_ratios
 
-ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "dem_silo_flat.yaml"
 # closure -> (the constant fitted, its bounds, the other settings of the closure)
 CLOSURES = {

@@ -17,17 +17,14 @@ Wall time beside LIGGGHTS's (919 s drum, 1611 s silo). Writes results/dem_valida
 import argparse
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, plot_series, read_csv, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, plot_series, read_csv, run_granflow, write_table
 from granflow.case import load_case
 
-ROOT = Path(__file__).resolve().parents[1]
 DEM = ROOT.parent / "shared" / "reference" / "dem"
 CASES = {"drum": ROOT / "cases" / "dem_drum.yaml", "silo": ROOT / "cases" / "dem_silo_flat.yaml"}
 LIGGGHTS_WALL = {"drum": 919.0, "silo": 1611.0}
@@ -39,11 +36,8 @@ FAN_C_D = 0.042            # Fan et al. (2014)'s shear-driven diffusion D = 0.04
 def run(scene, law, extra, collect):
     folder = OUT / "dem" / f"{scene}_{law}"
     if not collect:
-        cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES[scene]), "--out", str(folder), "--overwrite",
-               "--set", f"physics.rheology.law={law}"] + [a for s in extra for a in ("--set", s)]
-        if scene == "drum":
-            cmd += ["--set", RELIEF_FROM_NEW_PHI]
-        subprocess.run(cmd, check=False, cwd=ROOT)
+        pin = [RELIEF_FROM_NEW_PHI] if scene == "drum" else []
+        run_granflow(CASES[scene], folder, [f"physics.rheology.law={law}"] + list(extra) + pin, quiet=False)
     return folder
 
 

@@ -14,17 +14,12 @@ results/drum_frames.{csv,json,png}; run folders in results/drum_frames/.
 import argparse
 import json
 import math
-import os
-import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
-from _results import OUT, plot_series, read_csv, write_table
+from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
 from granflow.case import load_case
 
-ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "drum.yaml"
 REVOLUTION = 2 * math.pi / abs(load_case(CASE).operation.rotation_speed)      # s
 STEADY_FROM = 0.75 * REVOLUTION                # the last quarter revolution
@@ -37,11 +32,8 @@ def folder_for(frame, size):
 
 def run(frame, size):
     folder = folder_for(frame, size)
-    cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASE), "--quiet", "--out", str(folder), "--overwrite",
-           "--set", f"operation.frame={frame}", "--set", f"scene.mesh.size={size}",
-           "--set", f"time.end_time={REVOLUTION:.4f}"]
-    subprocess.run(cmd, cwd=ROOT, check=False, stdout=subprocess.DEVNULL,
-                   env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    sets = [f"operation.frame={frame}", f"scene.mesh.size={size}", f"time.end_time={REVOLUTION:.4f}"]
+    run_granflow(CASE, folder, sets, silent=True)
 
 
 def row(frame, size):

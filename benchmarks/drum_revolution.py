@@ -9,22 +9,16 @@ active depth at the end against the finest mesh. Writes results/drum_revolution.
 import argparse
 import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, plot_series, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, plot_series, run_granflow, write_table
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(speed, size, folder, extra):
     end = 2 * math.pi / speed
-    cmd = [sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / "drum.yaml"), "--quiet",
-           "--out", str(folder), "--overwrite", "--set", f"operation.rotation_speed={speed}", "--set", f"scene.mesh.size={size}",
-           "--set", "scene.mesh.surface_size=null", "--set", f"time.end_time={end}",
-           "--set", f"output.interval={end / 20}", "--set", RELIEF_FROM_NEW_PHI] + [a for e in extra for a in ("--set", e)]
-    subprocess.run(cmd, cwd=ROOT, check=False)
+    run_granflow(ROOT / "cases" / "drum.yaml", folder,
+                 [f"operation.rotation_speed={speed}", f"scene.mesh.size={size}", "scene.mesh.surface_size=null",
+                  f"time.end_time={end}", f"output.interval={end / 20}", RELIEF_FROM_NEW_PHI] + list(extra))
     return json.loads((folder / "summary.json").read_text())
 
 

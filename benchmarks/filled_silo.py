@@ -15,15 +15,12 @@ results/filled_silo/ (git-ignored but for their summaries).
 """
 import argparse
 import json
-import subprocess
-import sys
 from pathlib import Path
 
-from _results import OUT, plot_series, write_table
+from _results import OUT, ROOT, plot_series, run_granflow, write_table
 
 from granflow.postprocess.silo import nrmse, samples_of
 
-ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "silo_funnel.yaml"
 
 
@@ -49,9 +46,7 @@ def main():
     procs = {}
     if not a.collect:
         for name, sets in runs.items():          # both at once: one core each
-            cmd = [sys.executable, "-m", "granflow.cli", "run", str(case), "--out", str(base / name), "--overwrite",
-                   "--quiet"] + [x for s in sets for x in ("--set", s)]
-            procs[name] = subprocess.Popen(cmd, cwd=ROOT)
+            procs[name] = run_granflow(case, base / name, sets, wait=False)
         for p in procs.values():
             p.wait()
     rows, curves = [], []

@@ -11,15 +11,12 @@ import argparse
 import csv
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from _results import OUT, write_table
+from _results import OUT, ROOT, run_granflow, write_table
 
-ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "dem_silo_flat.yaml"
 BASE = ["physics.segregation=false", "material.mixture_diameter=false", "scene.mesh.size=0.006",
         "scene.mesh.outlet_size=0.0015"]
@@ -54,8 +51,7 @@ def main():
         if not a.collect:
             sets = BASE + [f"scene.geometry.outlet_width={D}", f"time.end_time={a.window[1]}",
                            f"physics.rheology.law={a.law}"] + a.extra
-            subprocess.run([sys.executable, "-m", "granflow.cli", "run", str(CASE), "--out", str(folder), "--overwrite"]
-                           + [x for s in sets for x in ("--set", s)], check=False, cwd=ROOT)
+            run_granflow(CASE, folder, sets, quiet=False)
         summary = json.loads((folder / "summary.json").read_text())
         W, halves = rate(folder, a.window)
         rows.append({"outlet_width": D, "rate_kg_s": W, "rate_first_half": halves[0], "rate_second_half": halves[1],

@@ -7,13 +7,9 @@ and the wall time, against the baseline. Writes results/regularisation.{csv,json
 import argparse
 import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, run_granflow, write_table
 
-ROOT = Path(__file__).resolve().parents[1]
 
 VARIANTS = {
     "baseline": [],
@@ -39,13 +35,9 @@ def main():
     rows = []
     for name, sets in VARIANTS.items():
         folder = OUT / "regularisation" / name.replace("=", "_")
-        cmd = [sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / "drum.yaml"), "--quiet",
-               "--out", str(folder), "--overwrite", "--set", f"scene.mesh.size={args.size}", "--set", f"time.end_time={end}",
-               "--set", f"operation.rotation_speed={args.omega}", "--set", f"output.interval={end / 20}",
-               "--set", RELIEF_FROM_NEW_PHI]
-        for s in sets:
-            cmd += ["--set", s]
-        subprocess.run(cmd, cwd=ROOT, check=False, capture_output=True)
+        run_granflow(ROOT / "cases" / "drum.yaml", folder,
+                     [f"scene.mesh.size={args.size}", f"time.end_time={end}", f"operation.rotation_speed={args.omega}",
+                      f"output.interval={end / 20}", RELIEF_FROM_NEW_PHI] + list(sets), silent=True)
         summary = json.loads((folder / "summary.json").read_text())
         row = {"variant": name, "status": summary["status"], "wall_time": summary["wall_time"],
                "steps": summary["steps"], "rejected_steps": summary["rejected_steps"],

@@ -15,14 +15,11 @@ A rerun keeps the runs already made for the same window (and runs that failed be
 """
 import argparse
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Optional
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, run_granflow, write_table
 
-ROOT = Path(__file__).resolve().parents[1]
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.yaml"))
 
 
@@ -53,10 +50,9 @@ def main():
             folder = OUT / "robustness" / (f"{name}_{law}" + ("_full" if a.full else ""))
             if not a.collect and not covered(folder, window):
                 # the whole runs (60 s tumblers) were made before the relief was lagged: pinned
-                end = ["--set", RELIEF_FROM_NEW_PHI] if a.full else ["--set", f"time.end_time={window}"]
-                subprocess.run([sys.executable, "-m", "granflow.cli", "run", str(ROOT / "cases" / f"{name}.yaml"),
-                                "--out", str(folder), "--overwrite", "--set", f"physics.rheology.law={law}"] + end,
-                               check=False, cwd=ROOT, stdout=subprocess.DEVNULL)
+                end = [RELIEF_FROM_NEW_PHI] if a.full else [f"time.end_time={window}"]
+                run_granflow(ROOT / "cases" / f"{name}.yaml", folder, [f"physics.rheology.law={law}"] + end, quiet=False,
+                             silent=True)
             summary_file = folder / "summary.json"
             if not summary_file.exists():
                 rows.append({"case": name, "law": law, "status": "no summary"})

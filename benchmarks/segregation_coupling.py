@@ -13,17 +13,15 @@ Writes results/segregation_coupling.{csv,json}.
 import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
-from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, write_table
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
 from granflow.postprocess.silo import nrmse, samples_of
 from granflow.sweep import plan, run_members
 
-ROOT = Path(__file__).resolve().parents[1]
 DRUM = [f"time.end_time={2 * math.pi / 0.3}", "scene.mesh.size=0.01", "physics.segregation=true",
         "material.fine_diameter=0.45e-3", "material.coarse_diameter=0.9e-3",
         "physics.segregation_params.omega0=0.2", "output.interval=1.0"]

@@ -10,14 +10,12 @@ Writes results/silo_discharge.{csv,json,png}.
 """
 import argparse
 import json
-from pathlib import Path
 
-from _results import OUT, plot_series, write_table
+from _results import OUT, ROOT, plot_series, write_table
 
 from granflow.postprocess.silo import nrmse, samples_of
 from granflow.sweep import plan, run_members
 
-ROOT = Path(__file__).resolve().parents[1]
 CASES = ("silo_funnel", "silo_mass")
 
 

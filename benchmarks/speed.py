@@ -22,17 +22,11 @@ angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
 import argparse
 import json
 import math
-import os
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 
-from _results import OUT, plot_series, read_csv, write_table
+from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
-ROOT = Path(__file__).resolve().parents[1]
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml"}
 # lever name -> (case overrides, environment, MPI ranks)
 LEVERS = {
@@ -54,6 +48,9 @@ LEVERS = {
     "bt line search": (["solver.petsc_options.snes_linesearch_type=bt"], {}, 1),
     "frame lab": (["operation.frame=lab"], {}, 1),                                   # the drum only
     "frame lab, dt_max 0.25 s": (["operation.frame=lab", "time.dt_max=0.25"], {}, 1),
+    "Newton-Krylov on the last LU": (["solver.reuse_factorisation=true"], {}, 1),
+    "MUMPS BLR 1e-8": (["solver.petsc_options.mat_mumps_icntl_35=2", "solver.petsc_options.mat_mumps_cntl_7=1e-8"],
+                       {}, 1),
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 12", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
@@ -70,15 +67,9 @@ def run(scene, label, sets, env, ranks, window, collect):
     if REUSE and (folder / "summary.json").is_file():
         return folder
     if not collect:
-        case = CASES[scene.removesuffix("_full")]
-        window_set = [] if window is None else ["--set", f"time.end_time={window}"]      # None: the case's own
-        cmd = [sys.executable, "-m", "granflow.cli", "run", str(case), "--out", str(folder), "--overwrite",
-               "--quiet"] + window_set + [a for s in sets for a in ("--set", s)]
-        if ranks > 1:
-            mpirun = [shutil.which("mpirun"), "-n", str(ranks)] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
-            cmd = mpirun + cmd
-        subprocess.run(cmd, cwd=ROOT, check=False, env={**os.environ, "OPENBLAS_NUM_THREADS": "1", **env},
-                       stdout=subprocess.DEVNULL)
+        window_set = [] if window is None else [f"time.end_time={window}"]      # None: the case's own
+        run_granflow(CASES[scene.removesuffix("_full")], folder, window_set + list(sets), silent=True, ranks=ranks,
+                     env=env)
     return folder
 
 
@@ -189,10 +180,7 @@ def profile(scene, window, collect):
     stats_file = folder.parent / f"{scene}_profile.pstats"
     if not collect:
         folder.parent.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "cProfile", "-o", str(stats_file), "-m", "granflow.cli", "run",
-               str(CASES[scene]), "--out", str(folder), "--overwrite", "--quiet", "--set", f"time.end_time={window}"]
-        subprocess.run(cmd, cwd=ROOT, check=False, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
-                       stdout=subprocess.DEVNULL)
+        run_granflow(CASES[scene], folder, [f"time.end_time={window}"], silent=True, profile=stats_file)
     st = pstats.Stats(str(stats_file)).stats          # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
     total = sum(v[2] for v in st.values())
     groups = {g: [0, 0.0] for g in PROFILE_GROUPS.values()}

@@ -16,13 +16,11 @@ import csv
 import json
 import math
 import shutil
-from pathlib import Path
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, write_table
 
 from granflow.sweep import plan, run_members, write_results
 
-ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = (0.3, 0.6, 0.9, 1.2)
 
 

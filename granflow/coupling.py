@@ -83,6 +83,11 @@ class SplitSolver:
         """Options neither solver read."""
         return sorted(set(self.flow_solver.unused_user_options()) & set(self.fines_solver.unused_user_options()))
 
+    def linear_counts(self):
+        """Both solvers' LU factorisations and Krylov iterations, summed."""
+        a, b = self.flow_solver.linear_counts(), self.fines_solver.linear_counts()
+        return {k: a[k] + b[k] for k in a}
+
     def residual_hotspot(self):
         if self._monolithic is None:
             self._monolithic = NonlinearSolver(self.model, self.case)

@@ -279,6 +279,7 @@ class Run:
             "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step,
             "rejected_steps": stepper.rejected_total,
             "newton_iterations_total": stepper.newton_total,
+            **self.solver.linear_counts(),
             **statistics.summary(),
             # closed scenes: the drift of the conserved granular volume; a silo's balance (below) counts
             # what left through the outlet

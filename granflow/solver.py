@@ -27,9 +27,9 @@ DEFAULT_OPTIONS = {
 REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
 
 
-def _options_used():
-    """PETSc's PetscOptionsUsed (petsc4py 3.18 does not wrap it), from the library petsc4py loaded; None
-    where it cannot be found."""
+def _petsc_function(name: str):
+    """A function of the PETSc library petsc4py loaded, by its C name (for what petsc4py 3.18 does not wrap);
+    None where it cannot be found."""
     import ctypes
     import glob
     import os
@@ -40,10 +40,23 @@ def _options_used():
     for path in glob.glob(os.path.join(lib_dir, arch, "lib", "libpetsc*.so*")) + \
             glob.glob(os.path.join(lib_dir, "lib", "libpetsc*.so*")):
         try:
-            return ctypes.CDLL(path).PetscOptionsUsed
+            return getattr(ctypes.CDLL(path), name)
         except (OSError, AttributeError):
             continue
     return None
+
+
+def _set_lag_preconditioner(snes, lag: int) -> None:
+    """SNESSetLagPreconditioner: SNES sets the PC's reuse flag from it after each Jacobian evaluation
+    (-2: refactor this once, -1: keep the factors)."""
+    import ctypes
+    f = _petsc_function("SNESSetLagPreconditioner")
+    if f is None:
+        raise RuntimeError("solver.reuse_factorisation: SNESSetLagPreconditioner not found in the PETSc library")
+    int_type = ctypes.c_int64 if np.dtype(PETSc.IntType).itemsize == 8 else ctypes.c_int32
+    f.argtypes = [ctypes.c_void_p, int_type]
+    if f(ctypes.c_void_p(snes.handle), int_type(lag)) != 0:
+        raise RuntimeError(f"SNESSetLagPreconditioner({lag}) failed")
 
 
 @dataclass
@@ -81,6 +94,16 @@ class NonlinearSolver:
         merged = dict(DEFAULT_OPTIONS)
         merged.update({"snes_atol": case.solver.atol, "snes_rtol": case.solver.rtol,
                        "snes_max_it": case.solver.max_iterations})
+        self.reuse = case.solver.reuse_factorisation
+        if self.reuse:          # Newton-Krylov on the last LU (refactored by _jacobian when GMRES slows)
+            merged.update({"ksp_type": "gmres", "ksp_rtol": case.solver.krylov_rtol, "ksp_atol": 0.0,
+                           "ksp_max_it": case.solver.krylov_max_iterations,
+                           "ksp_gmres_restart": case.solver.krylov_max_iterations,
+                           "snes_max_linear_solve_fail": case.solver.max_iterations + 1})
+        self.refactor_iterations = case.solver.refactor_iterations
+        self._refactor = True
+        self.factorisations = 0
+        self.linear_iterations = 0
         merged.update(case.solver.petsc_options)
         merged.update(options or {})
         for key, value in merged.items():
@@ -111,7 +134,7 @@ class NonlinearSolver:
     def unused_user_options(self):
         """The case's solver.petsc_options that PETSc has not read (a misspelled or inapplicable option has
         no effect and PETSc says nothing): ask after a solve, when every object has read its options."""
-        used = _options_used()
+        used = _petsc_function("PetscOptionsUsed")
         if used is None:
             return []
         import ctypes
@@ -136,6 +159,8 @@ class NonlinearSolver:
         reason = PETSc.SNES.ConvergedReason
         if it == 0:
             self.f0 = fnorm
+        else:
+            self._after_linear_solve(snes.getKSP())
         if not np.isfinite(fnorm):
             return reason.DIVERGED_FNORM_NAN
         if it < self.min_it:
@@ -149,6 +174,18 @@ class NonlinearSolver:
         if it >= self.max_it:
             return reason.DIVERGED_MAX_IT
         return reason.CONVERGED_ITERATING
+
+    def linear_counts(self) -> Dict[str, int]:
+        """LU factorisations and Krylov iterations so far (summary.json)."""
+        return {"lu_factorisations": self.factorisations, "krylov_iterations": self.linear_iterations}
+
+    def _after_linear_solve(self, ksp) -> None:
+        """Count the linear solve's Krylov iterations; with reuse_factorisation, ask for a new LU at the next
+        Jacobian when GMRES needed more than refactor_iterations or did not converge."""
+        n = ksp.getIterationNumber()
+        self.linear_iterations += n
+        if n > self.refactor_iterations or ksp.getConvergedReason() < 0:
+            self._refactor = True
 
     def _update_negligible(self, snes) -> bool:
         """The last Newton update is below update_tolerance times each field's scale (MPI max)."""
@@ -183,6 +220,11 @@ class NonlinearSolver:
         A.zeroEntries()
         assemble_matrix(A, self.a, bcs=self.bcs)
         A.assemble()
+        refactor = self._refactor or not self.reuse
+        if self.reuse:          # read by SNES right after this callback returns
+            _set_lag_preconditioner(snes, -2 if refactor else -1)
+        self.factorisations += refactor
+        self._refactor = False
 
     def solve(self) -> SolveResult:
         self.w.vector.copy(self.x)
@@ -205,6 +247,7 @@ class NonlinearSolver:
         every retry (at any dt) then failed at once with DIVERGED_LINEAR_SOLVE after 0 iterations."""
         self.snes.getKSP().getPC().reset()
         self.snes.getKSP().setFromOptions()
+        self._refactor = True
 
     def residual_hotspot(self) -> Dict[str, object]:
         """Field and position of the largest residual entry at the current state (for failure messages)."""
