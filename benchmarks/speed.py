@@ -44,7 +44,7 @@ LEVERS = {
     "error control 3e-3": (["time.error_tolerance=3e-3", "time.dt_max=1.0"], {}, 1),
     "lagged Jacobian 2": (["solver.petsc_options.snes_lag_jacobian=2"], {}, 1),
     "air relief from the new phi": (["solver.air_relief_lagged=false"], {}, 1),      # the drum only (M1a)
-    "max_iterations 12": (["solver.max_iterations=12"], {}, 1),
+    "max_iterations 15": (["solver.max_iterations=15"], {}, 1),    # the most an accepted silo step took
     "bt line search": (["solver.petsc_options.snes_linesearch_type=bt"], {}, 1),
     "frame lab": (["operation.frame=lab"], {}, 1),                                   # the drum only
     "frame lab, dt_max 0.25 s": (["operation.frame=lab", "time.dt_max=0.25"], {}, 1),
@@ -52,7 +52,7 @@ LEVERS = {
     "MUMPS BLR 1e-8": (["solver.petsc_options.mat_mumps_icntl_35=2", "solver.petsc_options.mat_mumps_cntl_7=1e-8"],
                        {}, 1),
 }
-FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 12", "error control 1e-2"],
+FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
                         "frame lab", "frame lab, dt_max 0.25 s"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}

@@ -48,6 +48,7 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
     yield_smoothing: 0.01
     interface_pressure_band: 2.0
     regularisation_alpha: 1.9
@@ -69,6 +70,9 @@ physics:
     diffusivity: 0.0
     shear_diffusion: 0.0
     upwind_factor: 0.5
+    stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
@@ -89,6 +93,7 @@ physics:
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
+  frame: tumbler
   outlet_mode: rate
   outlet_rate: null
   planar_depth: null
@@ -148,6 +153,7 @@ solver:
   predictor: true
   min_iterations: 1
   viscosity_derivative: 1.0
+  air_relief_lagged: true
   max_iterations: 25
   atol: 1.0e-06
   rtol: 1.0e-06
