@@ -543,16 +543,20 @@ SOLVER: Dict[str, Any] = {
                                   "against 4720 (docs/validation.md#speed)"),
     "reuse_factorisation": B(False, "Newton-Krylov: each Newton system is solved by GMRES preconditioned with the "
                              "last LU factorisation, kept across iterations and steps and refactored only when GMRES "
-                             "needed more than solver.refactor_iterations (false: a new LU every Newton iteration)"),
+                             "needed more than solver.refactor_iterations (false: a new LU every Newton iteration)",
+                             source="benchmarks/speed.py: 7-12 % slower on the default silo's and drum's windows "
+                                    "(docs/validation.md#speed)"),
     "refactor_iterations": I(3, "-", "reuse_factorisation: GMRES iterations beyond which the next Newton iteration "
                              "refactors", gt=0,
-                             source="measured: the drum's first 2 s, against 6 (docs/validation.md#speed)"),
+                             source="measured: the best of four pairs with krylov_rtol on the drum's first 2 s, none "
+                                    "faster than a new LU each iteration (docs/validation.md#speed)"),
     "krylov_max_iterations": I(30, "-", "reuse_factorisation: GMRES iterations at most (one restart cycle); an "
                                "unconverged GMRES's direction still goes to the line search, and the next Newton "
                                "iteration refactors", gt=0),
     "krylov_rtol": F(1e-4, "-", "reuse_factorisation: GMRES's tolerance on the preconditioned residual, relative "
                      "to its start (an inexact Newton step)", gt=0, lt=1,
-                     source="measured: the drum's first 2 s, against 1e-3, 1e-6 and 1e-8 (docs/validation.md#speed)"),
+                     source="measured: the best of four pairs with refactor_iterations on the drum's first 2 s "
+                            "(docs/validation.md#speed)"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),

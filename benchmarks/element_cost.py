@@ -1,0 +1,108 @@
+"""What an equal-order flow discretisation could save at most (issue 15's structural lever; not a test).
+
+On each default scene's mesh, the monolithic Jacobian at the initial state (a split-coupled silo solves
+it in two smaller parts) is assembled and factorised by MUMPS as a run does it (same options), once with the Taylor-Hood velocity (P2, the model) and once
+with the velocity swapped to P1. P1-P1 needs a pressure stabilisation that is not built here (the system
+is singular without it; MUMPS's null-pivot detection, ICNTL(24), lets it factorise), so only the cost is
+measured, not an answer: the medians of `--repeat` assemblies, numerical factorisations and solves, the
+dofs and the nonzeros. The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line
+search), which scales like the assembly. Writes results/element_cost.{csv,json}.
+
+    .venv/bin/python benchmarks/element_cost.py [--scenes drum silo] [--repeat 7]
+"""
+import argparse
+import os
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")       # as the granflow CLI runs: before BLAS loads
+import numpy as np  # noqa: E402
+from dolfinx import fem
+from dolfinx.fem.petsc import assemble_matrix, create_matrix
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from _results import ROOT, write_table
+from granflow.case import load_case
+from granflow.geometry import build_mesh
+from granflow.physics import flow
+from granflow.physics.block import FieldSpec
+from granflow.physics.model import Model
+from granflow.solver import DEFAULT_OPTIONS
+
+CASES = {"drum": ROOT / "cases" / "drum.yaml", "silo": ROOT / "cases" / "silo_funnel.yaml"}
+TAYLOR_HOOD = flow.Flow.fields
+
+
+def measure(scene, velocity_degree, repeat):
+    case = load_case(CASES[scene])
+    flow.Flow.fields = (FieldSpec("u", degree=velocity_degree, vector=True), FieldSpec("p"))
+    try:
+        model = Model(case, build_mesh(case, MPI.COMM_WORLD, None))
+    finally:
+        flow.Flow.fields = TAYLOR_HOOD
+    model.initial_state()
+    jacobian = fem.form(model.J)
+    A = create_matrix(jacobian)
+
+    def assemble():
+        A.zeroEntries()
+        assemble_matrix(A, jacobian, bcs=model.bcs)
+        A.assemble()
+
+    ksp = PETSc.KSP().create(MPI.COMM_WORLD)
+    prefix = f"element_cost_{scene}_{velocity_degree}_"
+    ksp.setOptionsPrefix(prefix)
+    opts = PETSc.Options()
+    for key, value in DEFAULT_OPTIONS.items():
+        if not key.startswith("snes_"):
+            opts[prefix + key] = value
+    assemble()
+    ksp.setOperators(A)
+    ksp.setFromOptions()
+    b = A.createVecLeft()
+    b.set(1.0)
+    x = b.duplicate()
+    ksp.solve(b, x)                 # the symbolic factorisation, once, as in a run
+    assembly, factorisation, solve = [], [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        assemble()                  # new values: the next solve refactorises numerically
+        t1 = time.perf_counter()
+        ksp.solve(b, x)
+        t2 = time.perf_counter()
+        ksp.solve(b, x)             # the same factors: the triangular solves alone
+        t3 = time.perf_counter()
+        assembly.append(t1 - t0)
+        solve.append(t3 - t2)
+        factorisation.append((t2 - t1) - (t3 - t2))
+    info = A.getInfo()
+    row = {"scene": scene, "velocity_degree": velocity_degree, "cells": model.mesh.topology.index_map(2).size_global,
+           "dofs": A.getSize()[0], "nonzeros": int(info["nz_used"]),
+           "assembly_ms": 1e3 * float(np.median(assembly)), "factorisation_ms": 1e3 * float(np.median(factorisation)),
+           "solve_ms": 1e3 * float(np.median(solve)), "repeat": repeat}
+    for key in DEFAULT_OPTIONS:
+        opts.delValue(prefix + key)
+    ksp.destroy()
+    return row
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scenes", nargs="+", default=list(CASES))
+    ap.add_argument("--repeat", type=int, default=7)
+    a = ap.parse_args()
+    rows = []
+    for scene in a.scenes:
+        taylor_hood = measure(scene, 2, a.repeat)
+        equal_order = measure(scene, 1, a.repeat)
+        for r in (taylor_hood, equal_order):
+            r["iteration_ms"] = r["assembly_ms"] + r["factorisation_ms"] + r["solve_ms"]
+        for r in (taylor_hood, equal_order):
+            r["iteration_cost_vs_taylor_hood"] = r["iteration_ms"] / taylor_hood["iteration_ms"]
+            print(r)
+        rows += [taylor_hood, equal_order]
+    write_table("element_cost", rows)
+
+
+if __name__ == "__main__":
+    main()
