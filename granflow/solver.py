@@ -1,7 +1,9 @@
-"""One PETSc SNES over the active blocks: Newton with line search, MUMPS LU by default, every PETSc
-option overridable from the case (solver.petsc_options)."""
+"""One PETSc SNES over the active blocks: Newton with line search, a MUMPS LU every iteration by default
+or GMRES on the last LU's factors (solver.reuse_factorisation), every PETSc option overridable from the
+case (solver.petsc_options)."""
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Dict, Optional
 
@@ -27,6 +29,7 @@ DEFAULT_OPTIONS = {
 REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
 
 
+@functools.lru_cache(maxsize=None)
 def _petsc_function(name: str):
     """A function of the PETSc library petsc4py loaded, by its C name (for what petsc4py 3.18 does not wrap);
     None where it cannot be found."""
