@@ -278,6 +278,7 @@ class Run:
             "cells": self.cells, "dofs": self.dofs,
             "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step,
             "rejected_steps": stepper.rejected_total,
+            "rejected_attempts": stepper.rejections,         # by kind: attempts and the Newton iterations they took
             "newton_iterations_total": stepper.newton_total,
             **self.solver.linear_counts(),
             **statistics.summary(),

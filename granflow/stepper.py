@@ -84,6 +84,8 @@ class TimeStepper:
         self.local_error = LocalError(model) if controller.error_tolerance is not None else None
         self.newton_total, self.rejected_total = 0, 0
         self.failure: Optional[Dict[str, object]] = None     # the last failed attempt
+        # the rejected attempts by kind (SNES's reason, inadmissible, inaccurate): attempts and their iterations
+        self.rejections: Dict[str, Dict[str, int]] = {}
 
     def restore(self, state: Dict[str, object]) -> None:
         """Continue from a checkpoint's counters (the states w_n, w_nm1 are restored by the caller)."""
@@ -92,10 +94,12 @@ class TimeStepper:
             self.local_error.reset()
         self.controller.dt = state["dt"]
         self.newton_total, self.rejected_total = state["newton_total"], state["rejected"]
+        self.rejections = {k: dict(v) for k, v in state.get("rejections", {}).items()}
 
     def state(self) -> Dict[str, object]:
         return {"t": self.t, "step": self.step, "history": self.history, "dt_prev": self.dt_prev,
-                "dt": self.controller.dt, "newton_total": self.newton_total, "rejected": self.rejected_total}
+                "dt": self.controller.dt, "newton_total": self.newton_total, "rejected": self.rejected_total,
+                "rejections": self.rejections}
 
     def restart(self, dt: float) -> None:
         """The next step starts afresh: BDF1 from the last state, with a step no larger than dt."""
@@ -129,8 +133,13 @@ class TimeStepper:
                 break
             if inaccurate:
                 reason = f"local error {error:.3g} above time.error_tolerance {ctl.error_tolerance:g}"
+                kind = "inaccurate"
             else:
                 reason = result.reason_name if problem is None else f"converged to {problem}"
+                kind = result.reason_name if problem is None else "inadmissible"
+            tally = self.rejections.setdefault(kind, {"attempts": 0, "newton_iterations": 0})
+            tally["attempts"] += 1
+            tally["newton_iterations"] += result.iterations
             m.w.x.array[:] = m.w_n.x.array
             self.failure = {"time": self.t + dt, "dt": dt, "reason": reason, "iterations": result.iterations}
             rejected += 1

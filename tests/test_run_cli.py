@@ -172,6 +172,11 @@ def test_failed_run_stops_with_a_checkpoint_and_a_flagged_report(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and "dt_min" in summary["message"], summary
     assert 0.05 < summary["time"] < 0.5          # the bed passes 6.5 mm/s at ~0.22 s
+    # every rejected attempt is in the tally by kind, the speed bound's among them (converged, inadmissible)
+    kinds = summary["rejected_attempts"]
+    assert sum(k["attempts"] for k in kinds.values()) == summary["rejected_steps"] > 0, kinds
+    assert kinds["inadmissible"]["attempts"] > 0, kinds
+    assert sum(k["newton_iterations"] for k in kinds.values()) <= summary["newton_iterations_total"]
     assert (out / "checkpoint" / "state.json").is_file()
     for name, values in last_fields(out).items():
         assert np.all(np.isfinite(np.array(list(values.values())))), name
