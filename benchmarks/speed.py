@@ -219,7 +219,8 @@ def readme_table(readme):
         m = s.get("machine")
         if m is None:
             return "—", "2 cores shared by 2–4 benchmark runs (load not recorded)"
-        return f"{s['cpu_time']:.0f} s", f"{m['cpus']} cores, load average {m['load_average_start']:.1f} at the start"
+        return f"{s['cpu_time']:.0f} s", (f"{m['cpus']} cores, load average {m['load_average_start']:.1f} at the start, "
+                                          f"{m['load_average_end']:.1f} at the end")
 
     shown = {("silo", "defaults"): "`cases/silo_funnel.yaml`, the whole discharge",
              ("drum", "defaults"): "`cases/drum.yaml`, one revolution (21 s)",

@@ -154,6 +154,10 @@ solver:
   min_iterations: 1
   viscosity_derivative: 1.0
   air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
   atol: 1.0e-06
   rtol: 1.0e-06
