@@ -558,6 +558,12 @@ SOLVER: Dict[str, Any] = {
                      source="measured: the best of four pairs with refactor_iterations on the drum's first 2 s "
                             "(docs/validation.md#speed)"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
+    "divergence_tolerance": F(1.0e4, "-", "a step's Newton counts as diverged (and the step as failed) once its "
+                              "residual exceeds this times its first one (or times atol's, if larger): PETSc's own "
+                              "divergence test, which the solver's convergence test replaces", gt=1,
+                              source="PETSc's default divtol; measured: the accepted steps of the funnel silo's crater "
+                                     "phase grew their residual at most 41x, its diverging attempts past 1e50 "
+                                     "(docs/validation.md#speed)"),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),
     "rtol": F(1.0e-6, "-", "tolerance on the residual relative to the step's first one (either criterion "

@@ -125,6 +125,7 @@ class NonlinearSolver:
         self.norm_scale = np.sqrt(n) * area / cells
         self.atol, self.rtol = float(merged["snes_atol"]), float(merged["snes_rtol"])
         self.max_it = int(merged["snes_max_it"])
+        self.divergence_tolerance = case.solver.divergence_tolerance
         self.min_it = case.solver.min_iterations
         self.update_tol = case.solver.update_tolerance
         field_scale = model.field_scales()
@@ -166,6 +167,8 @@ class NonlinearSolver:
             self._after_linear_solve(snes.getKSP())
         if not np.isfinite(fnorm):
             return reason.DIVERGED_FNORM_NAN
+        if it > 0 and fnorm > self.divergence_tolerance * max(self.f0, self.atol * self.norm_scale):
+            return reason.DIVERGED_DTOL        # PETSc's divtol test, which this test replaces
         if it < self.min_it:
             return reason.CONVERGED_ITERATING
         if fnorm / self.norm_scale < self.atol:

@@ -1,0 +1,38 @@
+"""Newton's divergence test (solver.divergence_tolerance): the solver's own convergence test replaces
+PETSc's, divtol included, so it applies it itself. A diverging attempt (in the funnel silo's crater phase
+the residual grew past 1e50 before MUMPS ran out of workspace) stops once its residual exceeds divtol
+times its first one, or times atol's where the first one is below it; a residual that grows less, as
+accepted steps' do (at most 41x there), keeps Newton iterating."""
+from petsc4py import PETSc
+
+from granflow.physics.model import Model
+from granflow.solver import NonlinearSolver
+from test_air_relief import EPS, N
+from verification import rectangle_scene, tumbler_case
+
+Reason = PETSc.SNES.ConvergedReason
+
+
+def solver_for(divtol):
+    case = tumbler_case(physics={"segregation": False, "interface_params": {"thickness": EPS}},
+                        operation={"rotation_speed": 0.0}, solver={"divergence_tolerance": divtol})
+    model = Model(case, rectangle_scene(N, N, width=1.0, height=1.0))
+    model.initial_state()
+    solver = NonlinearSolver(model, case)
+    solver._update_negligible = lambda snes: False     # no Newton update exists outside a solve
+    return solver
+
+
+def test_newton_stops_once_the_residual_grows_past_divtol():
+    solver = solver_for(1e4)
+    floor = solver.atol * solver.norm_scale          # atol's residual 2-norm
+    f0 = 1e3 * floor                                 # a first residual above atol's
+    assert solver._converged(solver.snes, 0, (0, 0, f0)) == Reason.CONVERGED_ITERATING
+    assert solver._converged(solver.snes, 1, (0, 0, 41 * f0)) == Reason.CONVERGED_ITERATING
+    assert solver._converged(solver.snes, 2, (0, 0, 2e4 * f0)) == Reason.DIVERGED_DTOL
+    # a first residual below atol's: the growth counts from atol's, not from round-off
+    tiny = 1e-6 * floor
+    assert solver._converged(solver.snes, 0, (0, 0, tiny)) == Reason.CONVERGED_ITERATING  # min_iterations 1
+    assert solver._converged(solver.snes, 1, (0, 0, 1e3 * floor)) == Reason.CONVERGED_ITERATING
+    assert solver._converged(solver.snes, 2, (0, 0, 2e4 * floor)) == Reason.DIVERGED_DTOL
+    solver.close()
