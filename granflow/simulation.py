@@ -185,9 +185,11 @@ class Run:
         stepper = TimeStepper(m, self.solver, self.controller, case.solver.predictor, self.inadmissible,
                               self.max_speed, m.ctx.h_min, self.log)
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
+        counted_before = {}                   # the linear solves' counts of the run before a resume
         if state is not None:
             stepper.restore(state)
             volume0 = state["volume0"]
+            counted_before = state.get("linear_counts", {})
             m.w_n.x.scatter_forward()
             m.w_nm1.x.scatter_forward()
             m.w.x.array[:] = m.w_n.x.array
@@ -211,8 +213,12 @@ class Run:
         status, message, stop_reason = "completed", "reached the end time", "end_time"
         volume = volume0
 
+        def linear_counts():
+            return {k: v + counted_before.get(k, 0) for k, v in self.solver.linear_counts().items()}
+
         def save_checkpoint():
-            parts = [stepper.state(), fields.state(), statistics.state(), {"volume0": volume0}]
+            parts = [stepper.state(), fields.state(), statistics.state(), {"volume0": volume0},
+                     {"linear_counts": linear_counts()}]
             parts += [monitor.state() for monitor in (discharge, feed) if monitor is not None]
             checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {k: v for p in parts for k, v in p.items()})
 
@@ -280,7 +286,7 @@ class Run:
             "rejected_steps": stepper.rejected_total,
             "rejected_attempts": stepper.rejections,         # by kind: attempts and the Newton iterations they took
             "newton_iterations_total": stepper.newton_total,
-            **self.solver.linear_counts(),
+            **linear_counts(),
             **statistics.summary(),
             # closed scenes: the drift of the conserved granular volume; a silo's balance (below) counts
             # what left through the outlet

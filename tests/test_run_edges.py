@@ -184,6 +184,9 @@ def test_a_resumed_run_is_one_record_of_the_whole_run(tmp_path):
     s, p = (json.loads((f / "summary.json").read_text()) for f in (straight, part))
     assert p["steps"] == s["steps"] == len(rows(part, "steps.csv"))
     assert p["dt"] == s["dt"] and p["newton_iterations_per_step"]["max"] == s["newton_iterations_per_step"]["max"]
+    # the counters of the part before the checkpoint are carried over
+    for key in ("newton_iterations_total", "lu_factorisations", "krylov_iterations", "rejected_attempts"):
+        assert p[key] == s[key], key
 
 
 def test_progress_to_a_file_is_lines_with_the_fraction_discharged(tmp_path):
