@@ -561,8 +561,8 @@ SOLVER: Dict[str, Any] = {
     "divergence_tolerance": F(1.0e4, "-", "a step's Newton counts as diverged (and the step as failed) once its "
                               "residual exceeds this times its first one (or times atol's, if larger): PETSc's own "
                               "divergence test, which the solver's convergence test replaces", gt=1,
-                              source="PETSc's default divtol; measured: the accepted steps of the funnel silo's crater "
-                                     "phase grew their residual at most 41x, its diverging attempts past 1e50 "
+                              source="PETSc's default divtol; measured: the funnel silo's discharge bit-identical in 12 % "
+                                     "fewer Newton iterations, its diverging attempts stopped early "
                                      "(docs/validation.md#speed)"),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),

@@ -1,8 +1,8 @@
 """Newton's divergence test (solver.divergence_tolerance): the solver's own convergence test replaces
 PETSc's, divtol included, so it applies it itself. A diverging attempt (in the funnel silo's crater phase
-the residual grew past 1e50 before MUMPS ran out of workspace) stops once its residual exceeds divtol
-times its first one, or times atol's where the first one is below it; a residual that grows less, as
-accepted steps' do (at most 41x there), keeps Newton iterating."""
+the residual grew by tens of orders of magnitude before MUMPS ran out of workspace) stops once its
+residual exceeds divtol times its first one, or times atol's where the first one is below it; a residual
+that grows less, as accepted steps' do (within two orders there), keeps Newton iterating."""
 from petsc4py import PETSc
 
 from granflow.physics.model import Model
