@@ -62,8 +62,13 @@ MPI_CELLS = 10000          # the scaling's meshes of at least this many cells al
 REUSE = False
 
 
+def run_folder(scene, label):
+    """The run folder of a scene's lever (scene: silo, drum, or silo_full, drum_full for the whole runs)."""
+    return OUT / "speed" / f"{scene}_{label.replace(' ', '_').replace('.', 'p')}"
+
+
 def run(scene, label, sets, env, ranks, window, collect):
-    folder = OUT / "speed" / f"{scene}_{label.replace(' ', '_').replace('.', 'p')}"
+    folder = run_folder(scene, label)
     if REUSE and (folder / "summary.json").is_file():
         return folder
     if not collect:
@@ -225,7 +230,7 @@ def readme_table(readme):
     shown = {("silo", "defaults"): "`cases/silo_funnel.yaml`, the whole discharge",
              ("drum", "defaults"): "`cases/drum.yaml`, one revolution (21 s)",
              ("drum", "frame lab"): "the same drum with `operation.frame: lab` (its h/d differs: docs/validation.md#speed)"}
-    runs = [(shown[(r["scene"], r["lever"])], r, OUT / "speed" / f"{r['scene']}_full_{r['lever'].replace(' ', '_')}")
+    runs = [(shown[(r["scene"], r["lever"])], r, run_folder(f"{r['scene']}_full", r["lever"]))
             for r in table("speed_full") if (r["scene"], r["lever"]) in shown]
     lines = ["| run | cells | wall time | CPU time | steps (rejected) | Newton iterations | machine |",
              "|---|---|---|---|---|---|---|"]
