@@ -20,17 +20,19 @@ ROOT = OUT.parents[1]
 RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 
 
-def run_granflow(case, folder, sets=(), *, quiet=True, silent=False, ranks=1, env=None, wait=True, profile=None):
-    """`granflow run case --out folder --overwrite --set s ...` from the repository's root, with this
-    interpreter: --quiet unless quiet is false, its standard output dropped when silent, on `ranks` MPI ranks,
-    `env` added to the environment, under cProfile writing `profile` when given. Returns the finished
-    process, or the running one when wait is false."""
+def run_granflow(case, folder, sets=(), *, quiet=True, silent=False, ranks=1, env=None, wait=True, profile=None,
+                 root=ROOT):
+    """`granflow run case --out folder --overwrite --set s ...` from the repository's root (or another
+    checkout's, `root`, whose granflow package then runs), with this interpreter: --quiet unless quiet is
+    false, its standard output dropped when silent, on `ranks` MPI ranks, `env` added to the environment,
+    under cProfile writing `profile` when given. Returns the finished process, or the running one when wait
+    is false."""
     cmd = [sys.executable] + (["-m", "cProfile", "-o", str(profile)] if profile else [])
     cmd += ["-m", "granflow.cli", "run", str(case), "--out", str(folder), "--overwrite"]
     cmd += (["--quiet"] if quiet else []) + [a for s in sets for a in ("--set", s)]
     if ranks > 1:
         cmd = [shutil.which("mpirun"), "-n", str(ranks)] + (["--allow-run-as-root"] if os.geteuid() == 0 else []) + cmd
-    options = dict(cwd=ROOT, env={**os.environ, **(env or {})}, stdout=subprocess.DEVNULL if silent else None)
+    options = dict(cwd=root, env={**os.environ, **(env or {})}, stdout=subprocess.DEVNULL if silent else None)
     return subprocess.run(cmd, check=False, **options) if wait else subprocess.Popen(cmd, **options)
 
 

@@ -5,7 +5,9 @@ it in two smaller parts) is assembled and factorised by MUMPS as a run does it (
 with the velocity swapped to P1. P1-P1 needs a pressure stabilisation that is not built here (the system
 is singular without it; MUMPS's null-pivot detection, ICNTL(24), lets it factorise), so only the cost is
 measured, not an answer: the medians of `--repeat` assemblies, numerical factorisations and solves, the
-dofs and the nonzeros. The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line
+dofs and the nonzeros. The assembly is the run's (solver.JacobianMatrix: in serial into dolfinx's CSR
+arrays, which the PETSc matrix shares); `petsc_insertion_ms` is the same assembly inserted cell by cell
+through PETSc's MatSetValuesLocal, as runs did before. The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line
 search), which scales like the assembly. Writes results/element_cost.{csv,json}.
 
     .venv/bin/python benchmarks/element_cost.py [--scenes drum silo] [--repeat 7]
@@ -27,7 +29,7 @@ from granflow.geometry import build_mesh
 from granflow.physics import flow
 from granflow.physics.block import FieldSpec
 from granflow.physics.model import Model
-from granflow.solver import DEFAULT_OPTIONS
+from granflow.solver import DEFAULT_OPTIONS, JacobianMatrix
 
 CASES = {"drum": ROOT / "cases" / "drum.yaml", "silo": ROOT / "cases" / "silo_funnel.yaml"}
 TAYLOR_HOOD = flow.Flow.fields
@@ -42,12 +44,15 @@ def measure(scene, velocity_degree, repeat):
         flow.Flow.fields = TAYLOR_HOOD
     model.initial_state()
     jacobian = fem.form(model.J)
-    A = create_matrix(jacobian)
+    matrix = JacobianMatrix(jacobian, model.bcs, MPI.COMM_WORLD)
+    A = matrix.mat
+    assemble = matrix.assemble
+    inserted = create_matrix(jacobian)
 
-    def assemble():
-        A.zeroEntries()
-        assemble_matrix(A, jacobian, bcs=model.bcs)
-        A.assemble()
+    def insert_through_petsc():
+        inserted.zeroEntries()
+        assemble_matrix(inserted, jacobian, bcs=model.bcs)
+        inserted.assemble()
 
     ksp = PETSc.KSP().create(MPI.COMM_WORLD)
     prefix = f"element_cost_{scene}_{velocity_degree}_"
@@ -63,7 +68,7 @@ def measure(scene, velocity_degree, repeat):
     b.set(1.0)
     x = b.duplicate()
     ksp.solve(b, x)                 # the symbolic factorisation, once, as in a run
-    assembly, factorisation, solve = [], [], []
+    assembly, factorisation, solve, insertion = [], [], [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         assemble()                  # new values: the next solve refactorises numerically
@@ -72,14 +77,19 @@ def measure(scene, velocity_degree, repeat):
         t2 = time.perf_counter()
         ksp.solve(b, x)             # the same factors: the triangular solves alone
         t3 = time.perf_counter()
+        insert_through_petsc()
+        t4 = time.perf_counter()
         assembly.append(t1 - t0)
         solve.append(t3 - t2)
         factorisation.append((t2 - t1) - (t3 - t2))
+        insertion.append(t4 - t3)
+    assert (inserted - A).norm(PETSc.NormType.INFINITY) == 0.0     # the same matrix either way
     info = A.getInfo()
     row = {"scene": scene, "velocity_degree": velocity_degree, "cells": model.mesh.topology.index_map(2).size_global,
            "dofs": A.getSize()[0], "nonzeros": int(info["nz_used"]),
            "assembly_ms": 1e3 * float(np.median(assembly)), "factorisation_ms": 1e3 * float(np.median(factorisation)),
-           "solve_ms": 1e3 * float(np.median(solve)), "repeat": repeat}
+           "solve_ms": 1e3 * float(np.median(solve)), "petsc_insertion_ms": 1e3 * float(np.median(insertion)),
+           "repeat": repeat}
     for key in DEFAULT_OPTIONS:
         opts.delValue(prefix + key)
     ksp.destroy()

@@ -7,6 +7,8 @@ Newton iterations per step, and the error against the defaults' own answer on th
   fraction discharged at the window's end;
 - drum: the lab-frame speed field at the window's end (max difference over the max speed) and the
   surface angle.
+`--against COMMIT` adds the lever "code of COMMIT": the same window run by the granflow of another commit
+(a git worktree of it), for a change that no case option selects; the case files are this checkout's.
 `--scaling` adds the cost per simulated second against the cell count (three mesh sizes; fitted power).
 Writes results/speed.{csv,json,png}; run folders in results/speed/.
 `--full` runs whole runs instead, for the levers given (FULL_LEVERS by default): the funnel silo's
@@ -14,7 +16,7 @@ discharge to its end, each lever's 18 outlet samples against the defaults' (NRMS
 fraction, the answer held to 0.5 %) and the balances; one revolution of the drum, its mid-chord h/d and
 angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
 
-    .venv/bin/python benchmarks/speed.py [--scenes silo drum] [--levers ...] [--scaling] [--collect]
+    .venv/bin/python benchmarks/speed.py [--scenes silo drum] [--levers ...] [--against COMMIT] [--scaling] [--collect]
     .venv/bin/python benchmarks/speed.py --full [--scenes silo drum] [--levers ...] [--collect]
     .venv/bin/python benchmarks/speed.py --profile [--scenes silo drum]     # results/speed_profile.csv
     .venv/bin/python benchmarks/speed.py --readme README.md                 # the README's cost table
@@ -22,6 +24,7 @@ angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
 import argparse
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -57,6 +60,7 @@ FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterati
                         "frame lab", "frame lab, dt_max 0.25 s"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
+CHECKOUTS = {}             # lever -> the checkout whose granflow runs it (--against); the others: ROOT
 
 
 REUSE = False
@@ -74,7 +78,7 @@ def run(scene, label, sets, env, ranks, window, collect):
     if not collect:
         window_set = [] if window is None else [f"time.end_time={window}"]      # None: the case's own
         run_granflow(CASES[scene.removesuffix("_full")], folder, window_set + list(sets), silent=True, ranks=ranks,
-                     env=env)
+                     env=env, root=CHECKOUTS.get(label, ROOT))
     return folder
 
 
@@ -242,12 +246,28 @@ def readme_table(readme):
     replace_section(readme, README_MARKERS, "\n".join(lines) + "\n")
 
 
+def checkout(commit):
+    """A git worktree of `commit` (removed at exit) and its lever's name."""
+    import atexit
+    import subprocess
+    import tempfile
+    short = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", commit], check=True, capture_output=True,
+                           text=True).stdout.strip()
+    path = Path(tempfile.mkdtemp(prefix=f"granflow_{short}_")) / "checkout"
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(path), short], check=True,
+                   capture_output=True)
+    atexit.register(subprocess.run, ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(path)],
+                    capture_output=True)
+    return f"code of {short}", path
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", nargs="+", default=["silo", "drum"])
-    ap.add_argument("--levers", nargs="+", default=list(LEVERS))
+    ap.add_argument("--levers", nargs="+", help="the levers to run (default: all; --full: FULL_LEVERS)")
     ap.add_argument("--silo-window", type=float, default=10.0)
     ap.add_argument("--drum-window", type=float, default=5.0)
+    ap.add_argument("--against", help="also run each window with the granflow of this git commit")
     ap.add_argument("--scaling", action="store_true")
     ap.add_argument("--collect", action="store_true")
     ap.add_argument("--full", action="store_true")
@@ -266,17 +286,22 @@ def main():
         return
     global REUSE
     REUSE = a.reuse
+    against = []
+    if a.against:
+        label, CHECKOUTS[label] = checkout(a.against)
+        LEVERS[label] = ([], {}, 1)
+        against = [label]
     if a.full:
         rows = []
         for scene in a.scenes:
-            rows += full_runs(scene, a.levers if a.levers != list(LEVERS) else FULL_LEVERS[scene], a.collect)
+            rows += full_runs(scene, (a.levers or FULL_LEVERS[scene]) + against, a.collect)
             write_table("speed_full", rows)
         return
     rows = []
     for scene in a.scenes:
         window = a.silo_window if scene == "silo" else a.drum_window
         reference = run(scene, "defaults", [], {}, 1, window, a.collect)
-        for label in a.levers:
+        for label in (a.levers or [k for k in LEVERS if k not in against]) + against:
             sets, env, ranks = LEVERS[label]
             folder = reference if label == "defaults" else run(scene, label, sets, env, ranks, window, a.collect)
             rows.append(row(scene, label, folder, reference, window))

@@ -10,6 +10,7 @@ from typing import Dict, Optional
 import numpy as np
 import ufl
 from dolfinx import fem
+from dolfinx.fem import assemble as csr_assembly
 from mpi4py import MPI
 from dolfinx.fem.petsc import (apply_lifting, assemble_matrix, assemble_vector, create_matrix,
                                create_vector, set_bc)
@@ -62,6 +63,32 @@ def _set_lag_preconditioner(snes, lag: int) -> None:
         raise RuntimeError(f"SNESSetLagPreconditioner({lag}) failed")
 
 
+class JacobianMatrix:
+    """The Jacobian's PETSc matrix and its assembly. In serial, dolfinx assembles into its own CSR matrix,
+    whose arrays the PETSc matrix MUMPS factorises shares (MatCreateSeqAIJWithArrays, no copy): the same
+    values in the same order of summation, and a third less time than inserting cell by cell through
+    PETSc's MatSetValuesLocal (`benchmarks/element_cost.py`). Under MPI, PETSc's own distributed matrix."""
+
+    def __init__(self, a, bcs, comm):
+        self.a, self.bcs = a, bcs
+        self.csr = csr_assembly.create_matrix(a) if comm.size == 1 else None
+        if self.csr is None:
+            self.mat = create_matrix(a)
+        else:
+            n = self.csr.indptr.size - 1
+            self.mat = PETSc.Mat().createAIJWithArrays((n, n), (self.csr.indptr, self.csr.indices, self.csr.data),
+                                                      comm=comm)
+
+    def assemble(self) -> None:
+        if self.csr is None:
+            self.mat.zeroEntries()
+            assemble_matrix(self.mat, self.a, bcs=self.bcs)
+        else:
+            self.csr.set(0.0)
+            csr_assembly.assemble_matrix(self.csr, self.a, bcs=self.bcs)
+        self.mat.assemble()     # also marks the values as changed, so the next LU refactorises
+
+
 @dataclass
 class SolveResult:
     converged: bool
@@ -86,7 +113,7 @@ class NonlinearSolver:
         self.a = fem.form(model.J)
         self.bcs = model.bcs
         self.b = create_vector(self.L)
-        self.A = create_matrix(self.a)
+        self.jacobian = JacobianMatrix(self.a, self.bcs, model.mesh.comm)
         self.x = self.w.vector.copy()
         comm = model.mesh.comm
         self.snes = PETSc.SNES().create(comm)
@@ -114,7 +141,7 @@ class NonlinearSolver:
         self._option_keys = [prefix + key for key in merged]
         self._user_options = {prefix + str(key): str(key) for key in case.solver.petsc_options}
         self.snes.setFunction(self._residual, self.b)
-        self.snes.setJacobian(self._jacobian, self.A)
+        self.snes.setJacobian(self._jacobian, self.jacobian.mat)
         self.snes.setFromOptions()
         # Convergence on the RMS residual density: the 2-norm over sqrt(N) divided by the mean cell
         # measure. Each block's residual is already dimensionless (divided by its load scale), so `atol`
@@ -223,9 +250,7 @@ class NonlinearSolver:
 
     def _jacobian(self, snes, x, A, P):
         # SNES evaluates the residual at x first: w (and its iterate copy) already hold x
-        A.zeroEntries()
-        assemble_matrix(A, self.a, bcs=self.bcs)
-        A.assemble()
+        self.jacobian.assemble()
         refactor = self._refactor or not self.reuse
         if self.reuse:          # read by SNES right after this callback returns
             _set_lag_preconditioner(snes, -2 if refactor else -1)
