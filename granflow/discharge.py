@@ -1,5 +1,5 @@
 """A silo's discharge during a run: the outlet log and samples, the criteria that end a discharge
-(the stop fraction, an outflow that stalls or ends), the stagnant fraction of the bed at given fractions
+(the stop fraction, an outflow that stalls or ends, averaged over operation.stall_window), the stagnant fraction of the bed at given fractions
 discharged, and at the end the granular and fines mass balances and the sample statistics.
 
 Volumes are real volumes: the integrals carry 2 pi r in axisymmetric runs; planar runs multiply by the
@@ -7,7 +7,7 @@ planar depth.
 """
 from __future__ import annotations
 
-from typing import Dict, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import ufl
 
@@ -18,6 +18,33 @@ from .physics.outlet import discharge_rate, outlet_area
 STAGNANT_MARKS = (0.1, 0.3, 0.6)      # fractions discharged at which the stagnant fraction is measured
 STAGNANT_SPEED = 0.01                 # "stagnant": slower than 1 % of the mean outlet speed
 FUNNEL_STAGNANT = 0.1                 # funnel flow: more than this stagnant at 30 % discharged
+
+
+class WindowedOutflow:
+    """The granular outflow averaged over the last `window` seconds: the volume discharged over the window
+    (the outlet log's cumulative volume, interpolated linearly between steps at its start) divided by it.
+    A single step's outflow dips where air passes the outlet: the default funnel silo's fell to 2.0 % of
+    the discharge rate for one step at 63 s, 90.6 % discharged, while over the last 0.25 s it was 7 %, and
+    it flowed on at ~8 % (docs/calibration.md#operation-stall-window)."""
+
+    def __init__(self, window: float, history: Sequence[Sequence[float]]):
+        self.window = window
+        self.history: List[Tuple[float, float]] = [(float(t), float(v)) for t, v in history]   # (t, volume)
+
+    def add(self, t: float, discharged: float) -> None:
+        self.history.append((t, discharged))
+        while len(self.history) > 2 and self.history[1][0] <= t - self.window:    # keep one before the window
+            self.history.pop(0)
+
+    def mean(self) -> Optional[float]:
+        """The mean outflow over the window ending at the last step; None until a whole window is logged."""
+        (t, v), (ta, va) = self.history[-1], self.history[0]
+        start = t - self.window
+        if self.window <= 0.0 or len(self.history) < 2 or ta > start:
+            return None
+        tb, vb = self.history[1]
+        v_start = va + (vb - va) * (start - ta) / (tb - ta)
+        return (v - v_start) / self.window
 
 
 class Discharge:
@@ -42,6 +69,9 @@ class Discharge:
         if state is not None and "outlet" in state:
             self.log.restore(state["outlet"])
             self.stagnant = {float(k): v for k, v in state.get("stagnant", {}).items()}
+        # a checkpoint of a version before the window: it refills from the resume time
+        history = (state or {}).get("outflow_window") or [(t, self.log.discharged_volume)]
+        self.outflow = WindowedOutflow(case.operation.stall_window, history)
         self.stop: Optional[Tuple[str, str, str]] = None   # (status, stop_reason, message) once it ends
 
     @property
@@ -57,6 +87,7 @@ class Discharge:
         self.log.add(t, dt, rate, self.depth * m.outlet_flux(m.ctx.fields.fines.now) if self.has_fines else nan,
                      self.depth * volume, self.depth * run.fines_volume() if self.has_fines else nan,
                      a0=float(m.ctx.ddt.a0.value), a2=float(m.ctx.ddt.a2.value))
+        self.outflow.add(t, self.log.discharged_volume)
         f = self.fraction_discharged
         for mark in STAGNANT_MARKS:
             if mark not in self.stagnant and f >= mark:
@@ -64,11 +95,15 @@ class Discharge:
         if f >= op.stop_fraction:
             self.stop = ("completed", "stop_fraction", f"discharged {f:.3f} of the initial granular volume "
                                                        f"(operation.stop_fraction = {op.stop_fraction:g})")
-        elif t - self.t_open > op.outlet_ramp and rate < op.stall_fraction * self.reference_rate:
+            return
+        outflow = self.outflow.mean() if op.stall_window > 0 else rate
+        after_ramp = t - self.t_open > op.outlet_ramp + op.stall_window
+        if after_ramp and outflow is not None and outflow < op.stall_fraction * self.reference_rate:
             free = op.outlet_mode == "free"
+            over = f" over the last {op.stall_window:g} s" if op.stall_window > 0 else ""
             self.stop = ("completed", "stalled",
-                         f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow "
-                         f"fell to {rate / self.reference_rate:.1%} of the "
+                         f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow"
+                         f"{over} fell to {outflow / self.reference_rate:.1%} of the "
                          f"{'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
                          f"= {op.stall_fraction:g}); " + ("the rest stands in dead zones" if free else
                                                           "the outlet draws air"))
@@ -83,7 +118,8 @@ class Discharge:
 
     def state(self) -> Dict[str, object]:
         return {"outlet": self.log.state(), "stagnant": {f"{k:g}": v for k, v in self.stagnant.items()},
-                "discharge_start": [self.volume0, self.fines0, self.t_open]}
+                "discharge_start": [self.volume0, self.fines0, self.t_open],
+                "outflow_window": [list(p) for p in self.outflow.history]}
 
     def summary(self, volume: float) -> Dict[str, object]:
         """The discharge's part of summary.json (closes the outlet log and writes samples.csv)."""

@@ -463,6 +463,10 @@ OPERATION: Dict[str, Param] = {
                         "fraction of the discharge rate (the imposed outlet then draws only air)", ge=0, lt=1,
                         source="measured: the default funnel silo's outflow ends near 90 % discharged "
                                "(docs/calibration.md#operation-stall-fraction)"),
+    "stall_window": F(1.0, "s", "silos: the stall test takes the granular outflow averaged over this last time "
+                      "(the volume discharged over it, divided by it); 0 = the last step's own outflow", ge=0,
+                      source="measured: single steps' outflow dipped to 2 % where air passed the outlet while it "
+                             "flowed on at ~8 % (docs/calibration.md#operation-stall-window)"),
 }
 
 TIME: Dict[str, Param] = {

@@ -74,14 +74,54 @@ def test_equal_mass_samples_hold_all_that_was_discharged(tmp_path):
     assert fines == pytest.approx(s["fines_balance"]["discharged_mass"], rel=1e-9)
 
 
+STALLING = ["--set", "operation.stall_fraction=0.999999", "--set", "operation.outlet_ramp=0.2",
+            "--set", "operation.stall_window=0.3",
+            "--set", "time.dt_initial=0.02", "--set", "time.dt_min=0.02", "--set", "time.dt_max=0.02"]
+
+
 def test_a_stalled_outflow_stops_the_run(tmp_path):
-    """Once the ramp is over, a granular outflow below stall_fraction of the discharge rate ends the run
-    (here the threshold is set above any outflow, so it stops at the first step after the ramp)."""
-    out = silo_run(tmp_path, "stall", 5.0, ["--set", "operation.stall_fraction=0.999999",
-                                            "--set", "operation.outlet_ramp=0.2"])
+    """Once the ramp and one stall window are over, a granular outflow over the window below stall_fraction
+    of the discharge rate ends the run (here the threshold is set above any outflow, so it stops at the
+    first step at or past ramp + window, 0.5 s); a resumed run carries the window across the checkpoint, so it
+    stops at the same step (fixed steps: the first part's end time does not cut one short)."""
+    out = silo_run(tmp_path, "stall", 5.0, STALLING)
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "completed" and s["stop_reason"] == "stalled"
-    assert "stall_fraction" in s["message"] and 0.2 < s["time"] < 0.5
+    assert "stall_fraction" in s["message"] and "over the last 0.3 s" in s["message"]
+    assert 0.5 - 1e-9 < s["time"] < 0.5 + 0.02 + 1e-9           # the first 0.02 s step past 0.5 s
+    part = silo_run(tmp_path, "part", 0.4, STALLING)
+    silo_run(tmp_path, "part", 5.0, STALLING, resume=part)
+    resumed = json.loads((part / "summary.json").read_text())
+    assert resumed["stop_reason"] == "stalled" and resumed["time"] == pytest.approx(s["time"], rel=1e-12)
+
+
+def test_the_stall_window_averages_out_a_one_step_dip():
+    """WindowedOutflow: a steady outflow of 1 with one step at 0.01 (air passing the outlet) keeps a 1 s
+    mean near 1; an outflow that drops to 0.01 for good brings the mean below 0.02 once the window has
+    passed the drop, and not before."""
+    from granflow.discharge import WindowedOutflow
+    dt, dip = 0.01, 2.0
+    window = WindowedOutflow(1.0, [(0.0, 0.0)])
+    volume, means = 0.0, []
+    for k in range(1, 401):
+        t = k * dt
+        volume += dt * (0.01 if abs(t - dip) < dt / 2 else 1.0)
+        window.add(t, volume)
+        means.append(window.mean())
+    assert means[98] is None and means[99] == pytest.approx(1.0)       # a whole window from t = 1 s
+    assert min(m for m in means if m is not None) == pytest.approx(1.0 - 0.99 * dt, rel=1e-9)
+    assert len(window.history) <= 1.0 / dt + 2                         # the window's steps only
+
+    drop = WindowedOutflow(1.0, [(0.0, 0.0)])
+    volume, stalled_at = 0.0, None
+    for k in range(1, 401):
+        t = k * dt
+        volume += dt * (1.0 if t <= 2.0 + 1e-9 else 0.01)
+        drop.add(t, volume)
+        if stalled_at is None and drop.mean() is not None and drop.mean() < 0.02:
+            stalled_at = t
+    # the mean over (t - 1, t] is 0.01 + 0.99 (3 - t) while the window straddles the drop: below 0.02 at t = 2.99
+    assert stalled_at == pytest.approx(2.0 + 1.0 - 0.01, abs=dt / 2)
 
 
 def test_resumed_discharge_continues_the_log(tmp_path):
