@@ -1,6 +1,7 @@
 """A silo's discharge during a run: the outlet log and samples, the criteria that end a discharge
-(the stop fraction, an outflow that stalls or ends, averaged over operation.stall_window), the stagnant fraction of the bed at given fractions
-discharged, and at the end the granular and fines mass balances and the sample statistics.
+(the stop fraction, an outflow that stalls or ends, averaged over operation.stall_window), the stagnant
+fraction of the bed at given fractions discharged, and at the end the granular and fines mass balances
+and the sample statistics.
 
 Volumes are real volumes: the integrals carry 2 pi r in axisymmetric runs; planar runs multiply by the
 planar depth.
