@@ -24,6 +24,7 @@ angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
 import argparse
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -68,7 +69,8 @@ REUSE = False
 
 def run_folder(scene, label):
     """The run folder of a scene's lever (scene: silo, drum, or silo_full, drum_full for the whole runs)."""
-    return OUT / "speed" / f"{scene}_{label.replace(' ', '_').replace('.', 'p')}"
+    name = re.sub(r"[^A-Za-z0-9_-]+", "_", label.replace(".", "p")).strip("_")
+    return OUT / "speed" / f"{scene}_{name}"
 
 
 def run(scene, label, sets, env, ranks, window, collect):

@@ -113,6 +113,7 @@ operation:
   rest_time: 1.0
   stop_fraction: 0.95
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 120.0
   dt_initial: 0.001
