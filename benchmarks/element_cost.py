@@ -7,7 +7,11 @@ is singular without it; MUMPS's null-pivot detection, ICNTL(24), lets it factori
 measured, not an answer: the medians of `--repeat` assemblies, numerical factorisations and solves, the
 dofs and the nonzeros. The assembly is the run's (solver.JacobianMatrix: in serial into dolfinx's CSR
 arrays, which the PETSc matrix shares); `petsc_insertion_ms` is the same assembly inserted cell by cell
-through PETSc's MatSetValuesLocal, as runs did before. The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line
+through PETSc's MatSetValuesLocal, as runs did before. `factorisation_mflop` and `factor_entries` are
+MUMPS's own counts (RINFOG(1), INFOG(29)): the factorisation's floating-point work and its fill.
+`insertion_only_ms` assembles a one-point mass form of the same mixed space into the same CSR arrays: what
+the assembly costs without the Jacobian's cell kernels (assembly_ms minus it is what the kernels cost, the
+bound on what a lower quadrature degree per term or constant parts assembled once could save). The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line
 search), which scales like the assembly. Writes results/element_cost.{csv,json}.
 
     .venv/bin/python benchmarks/element_cost.py [--scenes drum silo] [--repeat 7]
@@ -18,6 +22,7 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")       # as the granflow CLI runs: before BLAS loads
 import numpy as np  # noqa: E402
+import ufl
 from dolfinx import fem
 from dolfinx.fem.petsc import assemble_matrix, create_matrix
 from mpi4py import MPI
@@ -48,6 +53,9 @@ def measure(scene, velocity_degree, repeat):
     A = matrix.mat
     assemble = matrix.assemble
     inserted = create_matrix(jacobian)
+    trial, test = ufl.TrialFunction(model.W), ufl.TestFunction(model.W)
+    one_point = JacobianMatrix(fem.form(ufl.inner(trial, test) * ufl.dx(metadata={"quadrature_degree": 0})),
+                               [], MPI.COMM_WORLD)
 
     def insert_through_petsc():
         inserted.zeroEntries()
@@ -68,7 +76,7 @@ def measure(scene, velocity_degree, repeat):
     b.set(1.0)
     x = b.duplicate()
     ksp.solve(b, x)                 # the symbolic factorisation, once, as in a run
-    assembly, factorisation, solve, insertion = [], [], [], []
+    assembly, factorisation, solve, insertion, insertion_only = [], [], [], [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         assemble()                  # new values: the next solve refactorises numerically
@@ -79,16 +87,21 @@ def measure(scene, velocity_degree, repeat):
         t3 = time.perf_counter()
         insert_through_petsc()
         t4 = time.perf_counter()
+        one_point.assemble()
+        insertion_only.append(time.perf_counter() - t4)
         assembly.append(t1 - t0)
         solve.append(t3 - t2)
         factorisation.append((t2 - t1) - (t3 - t2))
         insertion.append(t4 - t3)
     assert (inserted - A).norm(PETSc.NormType.INFINITY) == 0.0     # the same matrix either way
+    factors = ksp.getPC().getFactorMatrix()
     info = A.getInfo()
     row = {"scene": scene, "velocity_degree": velocity_degree, "cells": model.mesh.topology.index_map(2).size_global,
            "dofs": A.getSize()[0], "nonzeros": int(info["nz_used"]),
            "assembly_ms": 1e3 * float(np.median(assembly)), "factorisation_ms": 1e3 * float(np.median(factorisation)),
            "solve_ms": 1e3 * float(np.median(solve)), "petsc_insertion_ms": 1e3 * float(np.median(insertion)),
+           "insertion_only_ms": 1e3 * float(np.median(insertion_only)),
+           "factorisation_mflop": factors.getMumpsRinfog(1) / 1e6, "factor_entries": int(factors.getMumpsInfog(29)),
            "repeat": repeat}
     for key in DEFAULT_OPTIONS:
         opts.delValue(prefix + key)
