@@ -110,6 +110,7 @@ operation:
   rest_time: 1.0
   stop_fraction: 0.95
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 21.0
   dt_initial: 0.001
