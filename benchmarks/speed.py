@@ -178,6 +178,7 @@ def full_runs(scene, levers, collect):
 # the profile's groups: where a step's time goes (a piece of cProfile's function name -> group), own times
 PROFILE_GROUPS = {"'solve' of 'petsc4py.PETSc.SNES'": "SNES: LU factorisation and solve, line search (PETSc's own time)",
                   "dolfinx.cpp.fem.petsc.assemble_matrix": "Jacobian assembly",
+                  "dolfinx.cpp.fem.assemble_matrix": "Jacobian assembly",        # serial: into CSR arrays
                   "dolfinx.cpp.fem.assemble_vector": "residual assembly",
                   "dolfinx.cpp.fem.apply_lifting": "residual: lifting of the strong conditions",
                   "dolfinx.cpp.fem.pack_coefficients": "packing the forms' coefficients"}
