@@ -66,8 +66,9 @@ def _set_lag_preconditioner(snes, lag: int) -> None:
 class JacobianMatrix:
     """The Jacobian's PETSc matrix and its assembly. In serial, dolfinx assembles into its own CSR matrix,
     whose arrays the PETSc matrix MUMPS factorises shares (MatCreateSeqAIJWithArrays, no copy): the same
-    values in the same order of summation, and a third less time than inserting cell by cell through
-    PETSc's MatSetValuesLocal (`benchmarks/element_cost.py`). Under MPI, PETSc's own distributed matrix."""
+    values in the same order of summation, in less time than inserting cell by cell through PETSc's
+    MatSetValuesLocal (a third less on the default drum's Jacobian, `results/element_cost.csv`). Under MPI,
+    PETSc's own distributed matrix."""
 
     def __init__(self, a, bcs, comm):
         self.a, self.bcs = a, bcs
