@@ -562,12 +562,13 @@ SOLVER: Dict[str, Any] = {
                      source="measured: the best of four pairs with refactor_iterations on the drum's first 2 s "
                             "(docs/validation.md#speed)"),
     "max_iterations": I(25, "-", "Newton iterations before a step counts as failed", gt=0),
-    "divergence_tolerance": F(1.0e4, "-", "a step's Newton counts as diverged (and the step as failed) once its "
-                              "residual exceeds this times its first one (or times atol's, if larger): PETSc's own "
+    "divergence_tolerance": F(1.0e2, "-", "a step's Newton counts as diverged (and the step as failed) once its "
+                              "residual exceeds this times its first one (or times atol's, if larger): PETSc's "
                               "divergence test, which the solver's convergence test replaces", gt=1,
-                              source="PETSc's default divtol; measured: the funnel silo's discharge bit-identical in 12 % "
-                                     "fewer Newton iterations, its diverging attempts stopped early "
-                                     "(docs/validation.md#speed)"),
+                              source="measured: against PETSc's default 1e4 the funnel silo's whole discharge took 17 % "
+                                     "fewer Newton iterations, its samples within 0.017 %; the drum's revolution and "
+                                     "14 one-second start-ups (9 cases' own laws, 5 with mu_I) step for step the same; "
+                                     "1e4 had cut 12 % against none (docs/validation.md#speed)"),
     "atol": F(1.0e-6, "-", "absolute tolerance on the RMS residual density, each block divided by its "
               "load scale (momentum rho_g |g|, temperature mu rho_g |g| U, transport U/L)", gt=0),
     "rtol": F(1.0e-6, "-", "tolerance on the residual relative to the step's first one (either criterion "
