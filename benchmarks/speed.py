@@ -53,7 +53,8 @@ LEVERS = {
     "frame lab": (["operation.frame=lab"], {}, 1),                                   # the drum only
     "frame lab, dt_max 0.25 s": (["operation.frame=lab", "time.dt_max=0.25"], {}, 1),
     "Newton-Krylov on the last LU": (["solver.reuse_factorisation=true"], {}, 1),
-    "divergence_tolerance 1e2": (["solver.divergence_tolerance=100"], {}, 1),   # accepted steps grew <= 41x
+    "divergence_tolerance 1e4": (["solver.divergence_tolerance=1e4"], {}, 1),   # PETSc's, the default to 04eb5f5
+    "divergence_tolerance 1e2": (["solver.divergence_tolerance=100"], {}, 1),   # the default since 04eb5f5
     "MUMPS BLR 1e-8": (["solver.petsc_options.mat_mumps_icntl_35=2", "solver.petsc_options.mat_mumps_cntl_7=1e-8"],
                        {}, 1),
 }
