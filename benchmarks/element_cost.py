@@ -7,12 +7,13 @@ is singular without it; MUMPS's null-pivot detection, ICNTL(24), lets it factori
 measured, not an answer: the medians of `--repeat` assemblies, numerical factorisations and solves, the
 dofs and the nonzeros. The assembly is the run's (solver.JacobianMatrix: in serial into dolfinx's CSR
 arrays, which the PETSc matrix shares); `petsc_insertion_ms` is the same assembly inserted cell by cell
-through PETSc's MatSetValuesLocal, as runs did before. `factorisation_mflop` and `factor_entries` are
-MUMPS's own counts (RINFOG(1), INFOG(29)): the factorisation's floating-point work and its fill.
-`insertion_only_ms` assembles a one-point mass form of the same mixed space into the same CSR arrays: what
-the assembly costs without the Jacobian's cell kernels (assembly_ms minus it is what the kernels cost, the
-bound on what a lower quadrature degree per term or constant parts assembled once could save). The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line
-search), which scales like the assembly. Writes results/element_cost.{csv,json}.
+through PETSc's MatSetValuesLocal (JacobianMatrix's MPI path), as runs did before. `factorisation_mflop`
+and `factor_entries` are MUMPS's own counts (RINFOG(1), INFOG(29)): the factorisation's floating-point
+work and its fill. `insertion_only_ms` assembles a one-point mass form of the same mixed space into the
+same CSR arrays: what the assembly costs without the Jacobian's cell kernels (assembly_ms minus it is what
+the kernels cost, the bound on what a lower quadrature degree per term or constant parts assembled once
+could save). The run's own Newton iteration also evaluates the residual ~3.5 times (l2 line search),
+which scales like the assembly. Writes results/element_cost.{csv,json}.
 
     .venv/bin/python benchmarks/element_cost.py [--scenes drum silo] [--repeat 7]
 """
@@ -24,7 +25,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")       # as the granflow CLI r
 import numpy as np  # noqa: E402
 import ufl
 from dolfinx import fem
-from dolfinx.fem.petsc import assemble_matrix, create_matrix
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -52,15 +52,10 @@ def measure(scene, velocity_degree, repeat):
     matrix = JacobianMatrix(jacobian, model.bcs, MPI.COMM_WORLD)
     A = matrix.mat
     assemble = matrix.assemble
-    inserted = create_matrix(jacobian)
+    inserted = JacobianMatrix(jacobian, model.bcs, MPI.COMM_WORLD, shared_csr=False)
     trial, test = ufl.TrialFunction(model.W), ufl.TestFunction(model.W)
     one_point = JacobianMatrix(fem.form(ufl.inner(trial, test) * ufl.dx(metadata={"quadrature_degree": 0})),
                                [], MPI.COMM_WORLD)
-
-    def insert_through_petsc():
-        inserted.zeroEntries()
-        assemble_matrix(inserted, jacobian, bcs=model.bcs)
-        inserted.assemble()
 
     ksp = PETSc.KSP().create(MPI.COMM_WORLD)
     prefix = f"element_cost_{scene}_{velocity_degree}_"
@@ -85,7 +80,7 @@ def measure(scene, velocity_degree, repeat):
         t2 = time.perf_counter()
         ksp.solve(b, x)             # the same factors: the triangular solves alone
         t3 = time.perf_counter()
-        insert_through_petsc()
+        inserted.assemble()
         t4 = time.perf_counter()
         one_point.assemble()
         insertion_only.append(time.perf_counter() - t4)
@@ -93,7 +88,7 @@ def measure(scene, velocity_degree, repeat):
         solve.append(t3 - t2)
         factorisation.append((t2 - t1) - (t3 - t2))
         insertion.append(t4 - t3)
-    assert (inserted - A).norm(PETSc.NormType.INFINITY) == 0.0     # the same matrix either way
+    assert (inserted.mat - A).norm(PETSc.NormType.INFINITY) == 0.0     # the same matrix either way
     factors = ksp.getPC().getFactorMatrix()
     info = A.getInfo()
     row = {"scene": scene, "velocity_degree": velocity_degree, "cells": model.mesh.topology.index_map(2).size_global,

@@ -24,9 +24,9 @@ FUNNEL_STAGNANT = 0.1                 # funnel flow: more than this stagnant at 
 class WindowedOutflow:
     """The granular outflow averaged over the last `window` seconds: the volume discharged over the window
     (the outlet log's cumulative volume, interpolated linearly between steps at its start) divided by it.
-    A single step's outflow dips where air passes the outlet: the default funnel silo's fell to 2.0 % of
-    the discharge rate for one step at 63 s, 90.6 % discharged, while over the last 0.25 s it was 7 %, and
-    it flowed on at ~8 % (docs/calibration.md#operation-stall-window)."""
+    A single step's outflow dips where air passes the outlet: the default funnel silo's fell to 1.8–2.2 %
+    of the discharge rate for one step at 61.5–63.8 s, 90.6 % discharged, while over the last 0.25 s it
+    was 6.3–6.8 %, and it flowed on at 7–9 % (docs/calibration.md#operation-stall-window)."""
 
     def __init__(self, window: float, history: Sequence[Sequence[float]]):
         self.window = window

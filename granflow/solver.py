@@ -68,11 +68,15 @@ class JacobianMatrix:
     whose arrays the PETSc matrix MUMPS factorises shares (MatCreateSeqAIJWithArrays, no copy): the same
     values in the same order of summation, in less time than inserting cell by cell through PETSc's
     MatSetValuesLocal (a third less on the default drum's Jacobian, `results/element_cost.csv`). Under MPI,
-    PETSc's own distributed matrix."""
+    PETSc's own distributed matrix (`shared_csr` false: that in serial too, as benchmarks/element_cost.py
+    compares them)."""
 
-    def __init__(self, a, bcs, comm):
+    def __init__(self, a, bcs, comm, shared_csr: Optional[bool] = None):
         self.a, self.bcs = a, bcs
-        self.csr = csr_assembly.create_matrix(a) if comm.size == 1 else None
+        shared = comm.size == 1 if shared_csr is None else shared_csr
+        if shared and comm.size > 1:
+            raise ValueError("JacobianMatrix: the shared CSR arrays hold one rank's rows only (serial)")
+        self.csr = csr_assembly.create_matrix(a) if shared else None
         if self.csr is None:
             self.mat = create_matrix(a)
         else:

@@ -4,6 +4,7 @@ exactly what PETSc's cell-by-cell insertion makes, strong conditions included (t
 zero, 1 on the diagonal), and a new assembly must reach the factorisation (PETSc refactorises only a
 matrix it knows has changed; test_factorisation_reuse counts that for a whole solve)."""
 import numpy as np
+import pytest
 from dolfinx import fem
 from dolfinx.fem.petsc import assemble_matrix, create_matrix
 from mpi4py import MPI
@@ -74,3 +75,17 @@ def test_the_matrix_is_what_petsc_insertion_makes_and_its_factors_follow_new_val
     ksp.destroy()
     for key in ("ksp_type", "pc_type", "pc_factor_mat_solver_type"):
         opts.delValue("jacobian_matrix_test_" + key)
+
+
+def test_the_shared_arrays_are_refused_on_more_than_one_rank():
+    """The CSR arrays hold one rank's rows: asked for under MPI, JacobianMatrix says so; the PETSc path
+    (shared_csr false) is available in serial too."""
+    model = bed()
+    a = fem.form(model.J)
+    if MPI.COMM_WORLD.size > 1:
+        with pytest.raises(ValueError, match="serial"):
+            JacobianMatrix(a, model.bcs, MPI.COMM_WORLD, shared_csr=True)
+    petsc = JacobianMatrix(a, model.bcs, MPI.COMM_WORLD, shared_csr=False)
+    assert petsc.csr is None
+    petsc.assemble()
+    assert (petsc.mat - petsc_insertion(model, a)).norm(PETSc.NormType.INFINITY) == 0.0
