@@ -14,10 +14,12 @@ Writes results/speed.{csv,json,png}; run folders in results/speed/.
 `--full` runs whole runs instead, for the levers given (FULL_LEVERS by default): the funnel silo's
 discharge to its end, each lever's 18 outlet samples against the defaults' (NRMSE of the normalised fines
 fraction, the answer held to 0.5 %) and the balances; one revolution of the drum, its mid-chord h/d and
-angle against the defaults' (h held to 1 d): results/speed_full.{csv,json}.
+angle against the defaults' (h held to 1 d); `--scenes dem_silo`: the flat-bottomed DEM silo's discharge
+(cases/dem_silo_flat.yaml, 12 s, against LIGGGHTS's 1611 s), its equal-mass samples against the defaults'
+and the rate and corner speed of benchmarks/dem_validation.py: results/speed_full.{csv,json}.
 
     .venv/bin/python benchmarks/speed.py [--scenes silo drum] [--levers ...] [--against COMMIT] [--scaling] [--collect]
-    .venv/bin/python benchmarks/speed.py --full [--scenes silo drum] [--levers ...] [--collect]
+    .venv/bin/python benchmarks/speed.py --full [--scenes silo drum dem_silo] [--levers ...] [--collect]
     .venv/bin/python benchmarks/speed.py --profile [--scenes silo drum]     # results/speed_profile.csv
     .venv/bin/python benchmarks/speed.py --readme README.md                 # the README's cost table
 """
@@ -31,12 +33,15 @@ import numpy as np
 
 from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
-CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml"}
+CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
+         "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml"}          # dem_silo: --full only
 # lever name -> (case overrides, environment, MPI ranks)
 LEVERS = {
     "defaults": ([], {}, 1),
     "dt_max 0.1 s": (["time.dt_max=0.1"], {}, 1),
     "dt_max 0.2 s": (["time.dt_max=0.2"], {}, 1),
+    "dt_max 0.02 s": (["time.dt_max=0.02"], {}, 1),                # the DEM silo's own is 0.01 s
+    "dt_max 0.05 s": (["time.dt_max=0.05"], {}, 1),
     "target_iterations 6": (["time.target_iterations=6"], {}, 1),
     "quadrature degree 3": (["solver.quadrature_degree=3"], {}, 1),
     "no line search": (["solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
@@ -60,7 +65,8 @@ LEVERS = {
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
-                        "frame lab", "frame lab, dt_max 0.25 s"]}
+                        "frame lab", "frame lab, dt_max 0.25 s"],
+               "dem_silo": ["defaults", "dt_max 0.02 s", "dt_max 0.05 s", "error control 1e-2", "mpirun -n 2"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
 CHECKOUTS = {}             # lever -> the checkout whose granflow runs it (--against); the others: ROOT
@@ -70,7 +76,8 @@ REUSE = False
 
 
 def run_folder(scene, label):
-    """The run folder of a scene's lever (scene: silo, drum, or silo_full, drum_full for the whole runs)."""
+    """The run folder of a scene's lever (scene: silo, drum, or silo_full, drum_full, dem_silo_full for the
+    whole runs)."""
     name = re.sub(r"[^A-Za-z0-9_-]+", "_", label.replace(".", "p")).strip("_")
     return OUT / "speed" / f"{scene}_{name}"
 
@@ -160,8 +167,26 @@ def revolution_error(folder, reference):
             "angle_deg": a["angle_deg"], "angle_change_deg": a["angle_deg"] - b["angle_deg"]}
 
 
-# the whole run of each scene: the silo's discharge to its end, one revolution of the drum (0.3 rad/s)
-FULL_WINDOWS = {"silo": None, "drum": 21.0}          # 2 pi/0.3 = 20.9 s
+def dem_silo_error(folder, reference):
+    """The DEM silo's discharge: the samples and balances as the funnel silo's, and what
+    benchmarks/dem_validation.py measures (the rate over 20-80 % of the mass, the corners' speed at 30 %
+    discharged, the samples against the DEM's) against the reference's."""
+    import dem_validation
+    out = samples_error(folder, reference)
+    a, _ = dem_validation.silo_row(folder)
+    out.update(rate_g_s=a["rate_g_s"], dem_rate_g_s=a["dem_rate_g_s"], corner_speed_mm_s=a["corner_speed_mm_s"],
+               dem_samples_nrmse=a.get("samples_nrmse"))
+    if folder != reference:
+        b, _ = dem_validation.silo_row(reference)
+        out.update(rate_change=a["rate_g_s"] / b["rate_g_s"] - 1,
+                   corner_speed_change_mm_s=a["corner_speed_mm_s"] - b["corner_speed_mm_s"])
+    return out
+
+
+# the whole run of each scene: the silo's discharge to its end, one revolution of the drum (0.3 rad/s), the
+# DEM silo's discharge (to its end_time, 12 s)
+FULL_WINDOWS = {"silo": None, "drum": 21.0, "dem_silo": None}          # 2 pi/0.3 = 20.9 s
+FULL_ERRORS = {"silo": samples_error, "drum": revolution_error, "dem_silo": dem_silo_error}
 
 
 def full_runs(scene, levers, collect):
@@ -173,7 +198,7 @@ def full_runs(scene, levers, collect):
         folder = reference if label == "defaults" else run(f"{scene}_full", label, sets, env, ranks, window, collect)
         s = json.loads((folder / "summary.json").read_text())
         rows.append(dict(cost(scene, label, s), newton_total=s["newton_iterations_total"], simulated_s=s["time"],
-                         **(samples_error(folder, reference) if scene == "silo" else revolution_error(folder, reference))))
+                         **FULL_ERRORS[scene](folder, reference)))
     return rows
 
 
@@ -280,6 +305,8 @@ def main():
     ap.add_argument("--profile", action="store_true", help="only profile each scene's window (cProfile)")
     ap.add_argument("--readme", help="only rewrite this README's cost table from the results")
     a = ap.parse_args()
+    if not a.full and "dem_silo" in a.scenes:
+        ap.error("--scenes dem_silo: whole runs only (--full)")
     if a.readme:
         readme_table(a.readme)
         return
