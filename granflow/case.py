@@ -570,6 +570,9 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
     if not t.dt_min <= t.dt_initial <= t.dt_max:
         fail("time.dt_initial", f"must satisfy time.dt_min ({t.dt_min:g}) <= dt_initial <= time.dt_max "
              f"({t.dt_max:g})")
+    if case.output.interval < t.dt_min:
+        fail("output.interval", f"must be at least time.dt_min ({t.dt_min:g} s): a step is never longer than the "
+             "output interval")
     needs_segregation = {"omega", "fines", "mean_diameter"} & set(case.output.fields)
     if needs_segregation and not ph.segregation:
         fail("output.fields", f"{sorted(needs_segregation)} need physics.segregation: true")

@@ -473,7 +473,8 @@ TIME: Dict[str, Param] = {
     "end_time": F(60.0, "s", "simulated end time", gt=0, source="thesis 3.2 (60 s tumbler runs)"),
     "dt_initial": F(1.0e-3, "s", "first time step", gt=0),
     "dt_min": F(1.0e-6, "s", "smallest step before the run stops as failed", gt=0),
-    "dt_max": F(0.05, "s", "largest step", gt=0),
+    "dt_max": F(0.05, "s", "largest step (a step is also never longer than output.interval, so that every "
+                "interval has its field output)", gt=0),
     "cfl": F(None, "-", "optional bound on max|u| dt / h", gt=0, optional=True),
     "growth": F(1.25, "-", "dt growth factor after an easy step", gt=1),
     "cut": F(0.5, "-", "dt factor after a failed step", gt=0, lt=1),
@@ -488,7 +489,8 @@ TIME: Dict[str, Param] = {
 
 OUTPUT: Dict[str, Any] = {
     "directory": S(None, "run directory; null = runs/<case name>", optional=True),
-    "interval": F(0.5, "s", "simulated time between field outputs", gt=0),
+    "interval": F(0.5, "s", "simulated time between field outputs (written at the first step at or past each "
+                  "output time; it also bounds the step, time.dt_max)", gt=0),
     "fields": Param("list", None, "-", "fields written to fields.xdmf; null = all the active blocks "
                     "produce", choices=FIELD_NAMES, optional=True),
     "checkpoint_steps": I(50, "-", "checkpoint every N accepted steps", gt=0),

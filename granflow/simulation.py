@@ -67,7 +67,7 @@ class Run:
             self.solver = SplitSolver(self.model, case)
         else:
             self.solver = NonlinearSolver(self.model, case)
-        self.controller = StepController.from_case(case.time)
+        self.controller = StepController.from_case(case.time, case.output.interval)
         m = self.model
         self.phi_volume = ufl.as_ufl(m.ctx.fields.phi.now) if m.ctx.fields.phi is not None else None
         self.cells = comm.allreduce(m.mesh.topology.index_map(2).size_local, op=MPI.SUM)

@@ -1,6 +1,7 @@
 """Adaptive time step: BDF2 (BDF1 on the first step and after a restart without history), the step
 grown after easy steps, cut after a failed one (the step is retried from the last good state), within
-[dt_min, dt_max] and an optional CFL bound. With an error tolerance the step follows the estimate of
+[dt_min, dt_max] (and never above the field output's interval, so that every interval has its output) and
+an optional CFL bound. With an error tolerance the step follows the estimate of
 BDF2's local truncation error instead (grown or cut by 0.9 (tol/E)^(1/3), rejected when E > tol), and
 Newton's iteration count only cuts it."""
 from __future__ import annotations
@@ -27,8 +28,11 @@ class StepController:
     SAFETY = 0.9          # of the error-based factor (the usual margin of embedded error control)
 
     @classmethod
-    def from_case(cls, time) -> "StepController":
-        return cls(dt=time.dt_initial, dt_min=time.dt_min, dt_max=time.dt_max, growth=time.growth,
+    def from_case(cls, time, output_interval: Optional[float] = None) -> "StepController":
+        """The case's time settings; a step no longer than output_interval either, so that the field
+        output writes once in every interval (a longer step would skip the outputs it spans)."""
+        dt_max = time.dt_max if output_interval is None else min(time.dt_max, output_interval)
+        return cls(dt=min(time.dt_initial, dt_max), dt_min=time.dt_min, dt_max=dt_max, growth=time.growth,
                    cut=time.cut, target_iterations=time.target_iterations, cfl=time.cfl,
                    error_tolerance=time.error_tolerance)
 

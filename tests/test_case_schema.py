@@ -114,6 +114,7 @@ MALFORMED = [
     ("segregation_without_sizes", "scene: {family: silo}\nphysics: {segregation: true}\n", [],
      "material.fine_diameter", "required"),
     ("dt_order", DRUM + "time: {dt_initial: 1.0, dt_max: 0.1}\n", [], "time.dt_initial", "dt_max"),
+    ("interval_below_dt_min", DRUM + "output: {interval: 1.0e-7}\n", [], "output.interval", "time.dt_min"),
     ("unknown_field", DRUM + "output: {fields: [u, vorticity]}\n", [], "output.fields", "vorticity"),
     ("tumbler_axisymmetric", DRUM + "  axisymmetric: true\n", [], "scene.axisymmetric", "planar"),
     ("omega_field_without_segregation", DRUM + "output: {fields: [u, omega]}\n", [], "output.fields",

@@ -4,7 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from granflow.stepper import LocalError
+from granflow.case import load_case
+from granflow.monitors import FieldOutput
+from granflow.stepper import LocalError, StepResult
 from granflow.timestepping import StepController, StepFailure
 from verification import ShearColumn
 
@@ -45,6 +47,35 @@ def test_error_control_factor_and_bounds():
     assert math.isclose(c.dt, 0.018)                      # at Newton's target the error decides
     assert c.too_inaccurate(2e-3) and not c.too_inaccurate(5e-4) and not c.too_inaccurate(None)
     assert math.isclose(c.rejected_for_error(0.01, 1e-3 / 0.6 ** 3), 0.01 * 0.9 * 0.6)
+
+
+def test_steps_never_skip_a_field_output(tmp_path):
+    """A case whose error control would take 1 s steps with fields every 0.1 s: the controller's dt_max is the
+    output interval, so stepping at the largest step writes every output time, each at the first step at
+    or past it (never later than one interval)."""
+    path = tmp_path / "c.yaml"
+    path.write_text("scene: {family: drum}\ntime: {error_tolerance: 1.0e-2, dt_max: 1.0, end_time: 2.0}\n"
+                    "output: {interval: 0.1}\n")
+    case = load_case(path)
+    c = StepController.from_case(case.time, case.output.interval)
+    assert c.dt_max == 0.1 and c.dt == case.time.dt_initial
+    assert StepController.from_case(case.time).dt_max == 1.0
+
+    class Writer:
+        times = []
+
+        def write(self, t):
+            self.times.append(t)
+    output, t, step = FieldOutput(Writer(), case.output.interval, None), 0.0, 0
+    output.write_initial()
+    while t < case.time.end_time - 1e-12:
+        dt = c.propose(t, case.time.end_time, 0.0, 1.0)
+        t, step = t + dt, step + 1
+        c.accepted(dt, 2, error=1e-12)                       # the error would let it grow without bound
+        output.after_step(StepResult(t, dt, step, 2, 0), last=t >= case.time.end_time - 1e-12)
+    assert max(c.dt, dt) <= 0.1 + 1e-15
+    written, due = np.array(Writer.times), 0.1 * np.arange(21)
+    assert len(written) == 21 and np.all(written >= due - 1e-9) and np.all(written < due + 0.1)
 
 
 def test_local_error_estimate_is_exact_for_a_cubic_in_time(tmp_path):
