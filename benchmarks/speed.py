@@ -40,7 +40,8 @@ LEVERS = {
     "defaults": ([], {}, 1),
     "dt_max 0.1 s": (["time.dt_max=0.1"], {}, 1),
     "dt_max 0.2 s": (["time.dt_max=0.2"], {}, 1),
-    "dt_max 0.02 s": (["time.dt_max=0.02"], {}, 1),                # the DEM silo's own is 0.01 s
+    "dt_max 0.01 s": (["time.dt_max=0.01"], {}, 1),                # the DEM silo's own to 46c51ae
+    "dt_max 0.02 s": (["time.dt_max=0.02"], {}, 1),
     "dt_max 0.05 s": (["time.dt_max=0.05"], {}, 1),
     "target_iterations 6": (["time.target_iterations=6"], {}, 1),
     "quadrature degree 3": (["solver.quadrature_degree=3"], {}, 1),
@@ -66,7 +67,8 @@ LEVERS = {
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
                         "frame lab", "frame lab, dt_max 0.25 s"],
-               "dem_silo": ["defaults", "dt_max 0.02 s", "dt_max 0.05 s", "error control 1e-2", "mpirun -n 2"]}
+               "dem_silo": ["defaults", "dt_max 0.01 s", "dt_max 0.02 s", "dt_max 0.05 s", "error control 1e-2",
+                            "error control 3e-3", "mpirun -n 2"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
 CHECKOUTS = {}             # lever -> the checkout whose granflow runs it (--against); the others: ROOT

@@ -40,7 +40,8 @@ operation:
   stop_fraction: 1.0       # the flow ends the discharge (dead zones), not a fraction
 time:
   end_time: 12.0           # DEM: the last grain left 11.6 s after opening
-  dt_max: 0.01
+  dt_max: 0.1              # measured: against 0.01 s, 816 Newton iterations instead of 1758, the samples within
+                           # NRMSE 0.30 %, the rate +0.6 % (benchmarks/speed.py --full --scenes dem_silo)
 output:
   interval: 0.1
   samples_mode: equal_mass # DEM: 18 equal-mass samples of all that was discharged
