@@ -29,8 +29,8 @@ material:
 physics:
   rheology:
     law: nonlocal_fluidity # mu_s, mu_2, I_0, A: the schema's glass-bead values (Jop et al. 2006, Henann &
-                           # Kamrin 2013). benchmarks/dem_validation.py: rate 14.9 g/s against the DEM's 13.6,
-                           # 476 s, 7 rejected steps; mu_I gave 25.2 g/s and rejected 268 of 3559 steps
+                           # Kamrin 2013). benchmarks/dem_validation.py: rate 14.8 g/s against the DEM's 13.6,
+                           # 3 rejected of 303 steps; mu_I gave 25.2 g/s and rejected 268 of 3559 steps
   segregation: true
   segregation_params:
     omega0: 0.2            # DEM: 20.00 wt % fines (its weak filling-induced sorting is not modelled)

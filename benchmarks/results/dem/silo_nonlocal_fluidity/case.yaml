@@ -118,7 +118,7 @@ time:
   end_time: 12.0
   dt_initial: 0.001
   dt_min: 1.0e-06
-  dt_max: 0.01
+  dt_max: 0.1
   cfl: null
   growth: 1.25
   cut: 0.5
