@@ -118,7 +118,7 @@ time:
   end_time: 12.0
   dt_initial: 0.001
   dt_min: 1.0e-06
-  dt_max: 0.01
+  dt_max: 0.1
   cfl: null
   growth: 1.25
   cut: 0.5
@@ -165,7 +165,7 @@ solver:
   krylov_max_iterations: 30
   krylov_rtol: 0.0001
   max_iterations: 25
-  divergence_tolerance: 10000.0
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10
