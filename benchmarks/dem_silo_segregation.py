@@ -81,7 +81,7 @@ CLOSURES = {
 # every fit here ran before the fluidity's reaction was mass-lumped (physics.rheology.fluidity_mass, now
 # lumped by default); they keep the consistent mass they ran with, so a rerun reproduces them (lumped, the
 # first trewhela_2021_supg_dc trial (B = 0.367) moved from NRMSE 0.1101 to 0.1117, 85.2 to 85.5 % discharged)
-# the fits were made with these: F1's consistent mass, and the case's time step to 46c51ae (dt_max 0.01 s;
+# the fits were made with these: F1's consistent mass, and the case's time step before 3ac86a2 (dt_max 0.01 s;
 # the case's 0.1 s moves the samples by NRMSE 0.3 %, results/speed_full.csv, against fit NRMSEs of 0.095-0.11)
 COMMON = ["physics.rheology.fluidity_mass=consistent", "time.dt_max=0.01"]
 

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+import dem_validation
 from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
@@ -40,7 +41,7 @@ LEVERS = {
     "defaults": ([], {}, 1),
     "dt_max 0.1 s": (["time.dt_max=0.1"], {}, 1),
     "dt_max 0.2 s": (["time.dt_max=0.2"], {}, 1),
-    "dt_max 0.01 s": (["time.dt_max=0.01"], {}, 1),                # the DEM silo's own to 46c51ae
+    "dt_max 0.01 s": (["time.dt_max=0.01"], {}, 1),                # the DEM silo's own before 3ac86a2
     "dt_max 0.02 s": (["time.dt_max=0.02"], {}, 1),
     "dt_max 0.05 s": (["time.dt_max=0.05"], {}, 1),
     "target_iterations 6": (["time.target_iterations=6"], {}, 1),
@@ -173,7 +174,6 @@ def dem_silo_error(folder, reference):
     """The DEM silo's discharge: the samples and balances as the funnel silo's, and what
     benchmarks/dem_validation.py measures (the rate over 20-80 % of the mass, the corners' speed at 30 %
     discharged, the samples against the DEM's) against the reference's."""
-    import dem_validation
     out = samples_error(folder, reference)
     a, _ = dem_validation.silo_row(folder)
     out.update(rate_g_s=a["rate_g_s"], dem_rate_g_s=a["dem_rate_g_s"], corner_speed_mm_s=a["corner_speed_mm_s"],
