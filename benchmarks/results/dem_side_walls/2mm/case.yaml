@@ -1,4 +1,4 @@
-name: drum_0.002
+name: dem_drum
 scene:
   family: drum
   regime: null
@@ -48,6 +48,7 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
     yield_smoothing: 0.01
     interface_pressure_band: 2.0
     regularisation_alpha: 1.9
@@ -70,6 +71,8 @@ physics:
     shear_diffusion: 0.0
     upwind_factor: 0.5
     stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
@@ -90,6 +93,7 @@ physics:
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.5
+  frame: tumbler
   outlet_mode: rate
   outlet_rate: null
   planar_depth: 0.005
@@ -106,6 +110,7 @@ operation:
   rest_time: 1.0
   stop_fraction: 0.95
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 3.0
   dt_initial: 0.001
@@ -148,7 +153,13 @@ solver:
   predictor: true
   min_iterations: 1
   viscosity_derivative: 1.0
+  air_relief_lagged: false
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10
