@@ -15,6 +15,7 @@ scene:
     outlet_size: 0.0015
     surface_size: null
     transition: 0.02
+    max_cells: 300000
 material:
   density: 1413.0
   diameter: 0.0018
@@ -50,6 +51,9 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
+    yield_smoothing: 0.01
+    interface_pressure_band: 0.0
     regularisation_alpha: 1.9
     eta_max: 10000.0
     eta_min: 0.03
@@ -60,14 +64,18 @@ physics:
     theta_initial: 1.2
     theta_inertia: 1.0
   interface_params:
-    thickness: null
+    thickness: 0.003
     reinit_speed: null
     normal_regularisation: 0.001
     escape_speed: null
   segregation_params:
     omega0: 0.2
     diffusivity: 0.0
+    shear_diffusion: 0.0
     upwind_factor: 0.5
+    stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
@@ -81,9 +89,14 @@ physics:
       m: 3.0
       void_fraction: 0.4
       A_b: -8.0
+      C_S: 0.26
+      B: 0.3744
+      C: 0.2712
+      E: 2.0957
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
+  frame: tumbler
   outlet_mode: free
   outlet_rate: 2.2e-05
   planar_depth: 0.005
@@ -91,8 +104,16 @@ operation:
   beverloo_k: 1.5
   outlet_profile_exponent: 8.0
   outlet_ramp: 0.5
+  stages:
+  - discharge
+  fill_rate: null
+  fill_width: null
+  fill_centre: 0.0
+  fill_omega: null
+  rest_time: 1.0
   stop_fraction: 1.0
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 0.8
   dt_initial: 0.001
@@ -102,6 +123,7 @@ time:
   growth: 1.25
   cut: 0.5
   target_iterations: 4
+  error_tolerance: null
 output:
   directory: null
   interval: 0.1
@@ -114,6 +136,7 @@ output:
   - inertial_number
   checkpoint_steps: 50
   checkpoint_minutes: 10.0
+  samples_mode: equal_mass
   samples: 18
   sample_volume: 5.5e-05
   data: null
@@ -131,7 +154,14 @@ solver:
   fines_volume_bound: 0.5
   predictor: true
   min_iterations: 1
+  viscosity_derivative: 1.0
+  air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10

@@ -96,6 +96,7 @@ physics:
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
+  frame: tumbler
   outlet_mode: free
   outlet_rate: 2.2e-05
   planar_depth: 0.005
@@ -112,6 +113,7 @@ operation:
   rest_time: 1.0
   stop_fraction: 1.0
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 0.8
   dt_initial: 0.001
@@ -154,7 +156,13 @@ solver:
   predictor: true
   min_iterations: 1
   viscosity_derivative: 1.0
+  air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10
