@@ -24,6 +24,7 @@ and the rate and corner speed of benchmarks/dem_validation.py: results/speed_ful
     .venv/bin/python benchmarks/speed.py --readme README.md                 # the README's cost table
 """
 import argparse
+import functools
 import json
 import math
 import re
@@ -170,16 +171,23 @@ def revolution_error(folder, reference):
             "angle_deg": a["angle_deg"], "angle_change_deg": a["angle_deg"] - b["angle_deg"]}
 
 
+@functools.lru_cache(maxsize=None)
+def dem_silo_measures(folder):
+    """What benchmarks/dem_validation.py measures of a DEM silo run, read once per run folder (the
+    reference's serve every lever's comparison)."""
+    return dem_validation.silo_row(folder)[0]
+
+
 def dem_silo_error(folder, reference):
     """The DEM silo's discharge: the samples and balances as the funnel silo's, and what
     benchmarks/dem_validation.py measures (the rate over 20-80 % of the mass, the corners' speed at 30 %
     discharged, the samples against the DEM's) against the reference's."""
     out = samples_error(folder, reference)
-    a, _ = dem_validation.silo_row(folder)
+    a = dem_silo_measures(folder)
     out.update(rate_g_s=a["rate_g_s"], dem_rate_g_s=a["dem_rate_g_s"], corner_speed_mm_s=a["corner_speed_mm_s"],
                dem_samples_nrmse=a.get("samples_nrmse"))
     if folder != reference:
-        b, _ = dem_validation.silo_row(reference)
+        b = dem_silo_measures(reference)
         out.update(rate_change=a["rate_g_s"] / b["rate_g_s"] - 1,
                    corner_speed_change_mm_s=a["corner_speed_mm_s"] - b["corner_speed_mm_s"])
     return out
