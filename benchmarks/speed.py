@@ -65,6 +65,12 @@ LEVERS = {
     "divergence_tolerance 1e2": (["solver.divergence_tolerance=100"], {}, 1),   # the default since 04eb5f5
     "MUMPS BLR 1e-8": (["solver.petsc_options.mat_mumps_icntl_35=2", "solver.petsc_options.mat_mumps_cntl_7=1e-8"],
                        {}, 1),
+    # the other sparse direct solvers Debian's PETSc carries, in place of MUMPS
+    "UMFPACK LU": (["solver.petsc_options.pc_factor_mat_solver_type=umfpack"], {}, 1),
+    "SuperLU": (["solver.petsc_options.pc_factor_mat_solver_type=superlu"], {}, 1),
+    "PETSc LU, nested dissection": (["solver.petsc_options.pc_factor_mat_solver_type=petsc",
+                                     "solver.petsc_options.pc_factor_mat_ordering_type=nd"], {}, 1),
+    "MUMPS (the defaults) beside the other LU solvers": ([], {}, 1),     # their timing reference, same load
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
@@ -133,7 +139,7 @@ def drum_error(folder, reference):
 def cost(scene, label, s):
     """A run's cost from its summary s."""
     return {"scene": scene, "lever": label, "status": s["status"], "cells": s["cells"], "wall_time": s["wall_time"],
-            "steps": s["steps"], "rejected_steps": s["rejected_steps"],
+            "cpu_time": s.get("cpu_time"), "steps": s["steps"], "rejected_steps": s["rejected_steps"],
             "newton_per_step": s["newton_iterations_per_step"]["mean"]}
 
 
