@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, plot_series, read_csv, run_granflow, write_table
+from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 from granflow.case import load_case
 
 DEM = ROOT.parent / "shared" / "reference" / "dem"
@@ -36,8 +36,7 @@ FAN_C_D = 0.042            # Fan et al. (2014)'s shear-driven diffusion D = 0.04
 def run(scene, law, extra, collect):
     folder = OUT / "dem" / f"{scene}_{law}"
     if not collect:
-        pin = [RELIEF_FROM_NEW_PHI] if scene == "drum" else []
-        run_granflow(CASES[scene], folder, [f"physics.rheology.law={law}"] + list(extra) + pin, quiet=False)
+        run_granflow(CASES[scene], folder, [f"physics.rheology.law={law}"] + list(extra), quiet=False)
     return folder
 
 

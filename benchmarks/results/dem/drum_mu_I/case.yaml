@@ -12,6 +12,7 @@ scene:
     outlet_size: null
     surface_size: null
     transition: 0.02
+    max_cells: 300000
 material:
   density: 1300.0
   diameter: 0.002
@@ -33,6 +34,7 @@ material:
 physics:
   flow: true
   temperature: false
+  fluidity: false
   interface: true
   segregation: false
   gravity: 9.81
@@ -45,6 +47,10 @@ physics:
     I_0: 0.279
     mu_infinity: 0.0
     regularisation: barker_gray
+    nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
+    yield_smoothing: 0.01
+    interface_pressure_band: 2.0
     regularisation_alpha: 1.9
     eta_max: 10000.0
     eta_min: 0.03
@@ -55,14 +61,18 @@ physics:
     theta_initial: 1.2
     theta_inertia: 1.0
   interface_params:
-    thickness: null
+    thickness: 0.0015
     reinit_speed: null
     normal_regularisation: 0.001
     escape_speed: null
   segregation_params:
     omega0: 0.2
     diffusivity: 0.0
+    shear_diffusion: 0.0
     upwind_factor: 0.5
+    stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
@@ -76,9 +86,14 @@ physics:
       m: 3.0
       void_fraction: 0.4
       A_b: -8.0
+      C_S: 0.26
+      B: 0.3744
+      C: 0.2712
+      E: 2.0957
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.5
+  frame: tumbler
   outlet_mode: rate
   outlet_rate: null
   planar_depth: 0.005
@@ -86,8 +101,16 @@ operation:
   beverloo_k: 1.5
   outlet_profile_exponent: 8.0
   outlet_ramp: 0.5
+  stages:
+  - discharge
+  fill_rate: null
+  fill_width: null
+  fill_centre: 0.0
+  fill_omega: null
+  rest_time: 1.0
   stop_fraction: 0.95
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 6.0
   dt_initial: 0.001
@@ -97,6 +120,7 @@ time:
   growth: 1.25
   cut: 0.5
   target_iterations: 4
+  error_tolerance: null
 output:
   directory: null
   interval: 0.1
@@ -110,6 +134,7 @@ output:
   - inertial_number
   checkpoint_steps: 50
   checkpoint_minutes: 10.0
+  samples_mode: fixed_volume
   samples: 18
   sample_volume: 5.5e-05
   data: null
@@ -127,7 +152,14 @@ solver:
   fines_volume_bound: 0.5
   predictor: true
   min_iterations: 1
+  viscosity_derivative: 1.0
+  air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10
