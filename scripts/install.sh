@@ -15,7 +15,7 @@ APT_PACKAGES=(
 )
 # `install.sh --paraview` adds ParaView (pvpython) and a virtual display to make pictures headless
 # (benchmarks/paraview_picture.py); ~450 MB, not needed to run or test granflow.
-if [ "${1:-}" = "--paraview" ]; then APT_PACKAGES+=(paraview xvfb xauth); fi
+if [ "${1:-}" = "--paraview" ]; then APT_PACKAGES+=(paraview python3-paraview xvfb xauth); fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
