@@ -31,7 +31,7 @@ def thesis_values():
 
 def tumblers(jobs, extra, collect=False):
     out = OUT / "tumblers"
-    common = list(extra) + [RELIEF_FROM_NEW_PHI]
+    common = list(extra)
     cases = [str(ROOT / "cases" / f"{n}.yaml") for n in ("drum", "sdc", "adc")]
     members = plan(cases, [], common, out)
     if not collect:
