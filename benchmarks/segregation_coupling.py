@@ -8,14 +8,16 @@ Both scenes run with solver.coupling = monolithic and = split:
     fraction against the monolithic run.
 Writes results/segregation_coupling.{csv,json}.
 
-    .venv/bin/python benchmarks/segregation_coupling.py [--jobs 2]
+    .venv/bin/python benchmarks/segregation_coupling.py [--jobs 2] [--collect]
+
+--collect tabulates the run folders already in results/coupling instead of running them.
 """
 import argparse
 import json
 import math
 
 import numpy as np
-from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, write_table
+from _results import OUT, ROOT, write_table
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
@@ -30,12 +32,14 @@ DRUM = [f"time.end_time={2 * math.pi / 0.3}", "scene.mesh.size=0.01", "physics.s
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--collect", action="store_true", help="tabulate the run folders already there")
     args = ap.parse_args()
     out = OUT / "coupling"
     vary = ["solver.coupling=monolithic,split"]
-    drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM + [RELIEF_FROM_NEW_PHI], out)
+    drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM, out)
     silo = plan([str(ROOT / "cases" / "silo_funnel.yaml")], vary, [], out)
-    run_members(drum + silo, args.jobs)
+    if not args.collect:
+        run_members(drum + silo, args.jobs)
     rows = []
     ref_omega = None
     for m in drum:

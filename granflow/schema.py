@@ -523,6 +523,11 @@ SOLVER: Dict[str, Any] = {
                                 "(docs/calibration.md#solver-nitsche-penalty)"),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
+    "max_acceleration": F(2e4, "m/s^2", "a step whose largest speed rises faster than this (the first step from "
+                          "rest or after a stage's restart excepted) is rejected as a runaway; null = no test",
+                          gt=0, optional=True,
+                          source="measured: accepted steps of the stored benchmark runs rose at most 820 m/s^2; a "
+                                 "runaway at 4.7e4 m/s^2 (docs/calibration.md#solver-max-acceleration)"),
     "theta_floor": F(-0.5, "m^2/s^2", "a step whose theta falls below this where granular is rejected: the "
                      "cold static bed drifts slightly below 0 (harmless: eta is at its cap below theta_min), a "
                      "broken state runs to -1e5", lt=0, source="assumption: measured drift -0.05 at 1.2 rad/s"),

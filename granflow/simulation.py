@@ -134,10 +134,12 @@ class Run:
             a = a[self.model.w.x.array[self.model.dofs("phi")] >= 0.5]
         return self._global_range(a)
 
-    def max_speed(self) -> float:
+    def max_speed(self, w=None) -> float:
+        """The largest |u| of the state w (the current iterate by default)."""
         if "u" not in self.model.index:
             return self.imposed_speed
-        u = self.model.w.x.array[self.model.dofs("u")].reshape(-1, 2)
+        w = self.model.w if w is None else w
+        u = w.x.array[self.model.dofs("u")].reshape(-1, 2)
         local = float(np.max(np.linalg.norm(u, axis=1))) if u.size else 0.0
         return self.comm.allreduce(local, op=MPI.MAX)
 
@@ -183,7 +185,7 @@ class Run:
         has_fines = "fines" in m.index
         fines0 = self.fines_volume() if has_fines else None
         stepper = TimeStepper(m, self.solver, self.controller, case.solver.predictor, self.inadmissible,
-                              self.max_speed, m.ctx.h_min, self.log)
+                              self.max_speed, m.ctx.h_min, self.log, case.solver.max_acceleration)
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
         counted_before = {}                   # the linear solves' counts of the run before a resume
         if state is not None:

@@ -2,9 +2,9 @@
 
 A step is proposed by the StepController (BDF2 after the first, grown after easy steps), started from the
 linear extrapolation of the last two states (the predictor), solved, and checked for admissibility (the
-run's physical bounds). With `time.error_tolerance` the step's local truncation error is estimated from
-the distance to the quadratic extrapolation of the last three states (LocalError) and a step above the
-tolerance is rejected too. A failed, inadmissible or inaccurate step is retried from the last good state
+run's physical bounds, and the largest speed's rise since the last state: `runaway`). With
+`time.error_tolerance` the step's local truncation error is estimated from the distance to the quadratic
+extrapolation of the last three states (LocalError) and a step above the tolerance is rejected too. A failed, inadmissible or inaccurate step is retried from the last good state
 with a smaller step; at dt_min the controller raises StepFailure and `failure` says what failed last.
 """
 from __future__ import annotations
@@ -76,10 +76,11 @@ class StepResult:
 
 class TimeStepper:
     def __init__(self, model, solver, controller: StepController, predictor: bool,
-                 inadmissible: Callable[[], Optional[str]], speed: Callable[[], float], h: float,
-                 log: Callable[[str], None]):
+                 inadmissible: Callable[[], Optional[str]], speed: Callable[..., float], h: float,
+                 log: Callable[[str], None], max_acceleration: Optional[float] = None):
         self.model, self.solver, self.controller = model, solver, controller
         self.predictor, self.inadmissible, self.speed, self.h, self.log = predictor, inadmissible, speed, h, log
+        self.max_acceleration = max_acceleration
         self.t, self.step, self.history, self.dt_prev = 0.0, 0, 0, None
         self.local_error = LocalError(model) if controller.error_tolerance is not None else None
         self.newton_total, self.rejected_total = 0, 0
@@ -108,10 +109,23 @@ class TimeStepper:
             self.local_error.reset()
         self.controller.dt = min(self.controller.dt, dt)
 
+    def runaway(self, dt: float, speed_n: float) -> Optional[str]:
+        """Why a converged state is a runaway: its largest speed risen from the last state's speed_n faster
+        than solver.max_acceleration; None otherwise. A start from rest or a stage's restart (history 0) may
+        jump to an imposed speed in one step, so its first step is not tested."""
+        if self.max_acceleration is None or self.history == 0:
+            return None
+        rise = (self.speed() - speed_n) / dt
+        if rise > self.max_acceleration:
+            return (f"the largest speed rising at {rise:.3g} m/s^2 (solver.max_acceleration "
+                    f"{self.max_acceleration:g} m/s^2: a runaway)")
+        return None
+
     def advance(self, t_end: float) -> StepResult:
         """Solve the next step towards t_end, retrying smaller until it is accepted (StepFailure at dt_min)."""
         m, ctl = self.model, self.controller
         dt = ctl.propose(self.t, t_end, self.speed(), self.h)
+        speed_n = self.speed(m.w_n)
         rejected = 0
         while True:
             m.set_time(self.t + dt)
@@ -123,7 +137,7 @@ class TimeStepper:
                 m.w.x.array[:] = m.w_n.x.array
             result = self.solver.solve()
             self.newton_total += result.iterations
-            problem = None if not result.converged else self.inadmissible()
+            problem = None if not result.converged else self.inadmissible() or self.runaway(dt, speed_n)
             error = None
             if result.converged and problem is None and self.local_error is not None \
                     and self.local_error.ready(self.history):

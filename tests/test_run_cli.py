@@ -160,6 +160,23 @@ def test_tumbler_report_compares_a_profile_data_file(tmp_path):
     assert proc.returncode == 2 and "output.data" in proc.stderr and "u_parallel" in proc.stderr
 
 
+def test_a_runaway_is_rejected_by_its_acceleration_and_the_checkpoint_is_before_it(tmp_path):
+    """solver.max_acceleration: a converged step whose largest speed rises faster is rejected; at a fixed
+    dt the run stops at once, its checkpoint the last state below the bound. The first step from rest is
+    exempt (a start may jump to an imposed speed): the coarse drum's first step rises at ~0.4 m/s^2 (its
+    second at ~0.07), so with a bound of 0.05 m/s^2 the first step is kept and the second refused."""
+    out = tmp_path / "runaway"
+    proc = run_cli(["run", CASES / "drum.yaml", "--out", out, "--set", "time.end_time=0.1",
+                    "--set", "solver.max_acceleration=0.05"] + COARSE_DRUM, cwd=tmp_path, check=False)
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert "max_acceleration" in summary["message"] and "dt_min" in summary["message"], summary["message"]
+    assert summary["steps"] == 1 and summary["time"] == pytest.approx(DT), summary
+    assert summary["rejected_attempts"]["inadmissible"]["attempts"] == summary["rejected_steps"] == 1
+    state = json.loads((out / "checkpoint" / "state.json").read_text())
+    assert state["step"] == 1 and state["t"] == pytest.approx(DT)
+
+
 def test_failed_run_stops_with_a_checkpoint_and_a_flagged_report(tmp_path):
     """A step that keeps failing at dt_min stops the run (exit 3) with its message and a last good
     checkpoint, writes no NaN fields, removes an earlier run's outputs from the folder, and its report
