@@ -15,8 +15,9 @@ ROOT = OUT.parents[1]
 
 
 # The tumbler figures made before the air relief (M1a) was lagged (solver.air_relief_lagged, default true since
-# the relief change): benchmarks not re-run since pin the old setting so that they regenerate their tables.
-# On the drum's revolution the lag moved h/d by +0.12 d and the angle by -0.03 deg (results/speed_full.csv).
+# the relief change): robustness.py --full, not re-run since, pins the old setting so that it regenerates its
+# table (every other benchmark was re-run as shipped in 2454c20). On the drum's revolution the lag moved h/d
+# by +0.12 d and the angle by -0.03 deg (results/speed_full.csv).
 RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 
 

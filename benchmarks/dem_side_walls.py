@@ -29,7 +29,7 @@ import math
 import numpy as np
 import yaml
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, read_csv, run_granflow, write_table
+from _results import OUT, read_csv, run_granflow, write_table
 
 from granflow.case import load_case
 from granflow.postprocess.fields import FieldSeries
@@ -95,8 +95,7 @@ def dem_balance(mu_s, W):
 def run(name, overrides, collect):
     folder = OUT / "dem_side_walls" / name
     if not collect:
-        common = {"physics.rheology.law": "mu_I", "time.end_time": END, "output.interval": INTERVAL,
-                  **dict([RELIEF_FROM_NEW_PHI.split("=", 1)])}
+        common = {"physics.rheology.law": "mu_I", "time.end_time": END, "output.interval": INTERVAL}
         sets = {**(common if scene_of(name) == "drum" else {}), **overrides}
         run_granflow(CASES[scene_of(name)], folder, [f"{k}={v}" for k, v in sets.items()])
     return folder

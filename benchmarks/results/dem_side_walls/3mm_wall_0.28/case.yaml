@@ -153,7 +153,7 @@ solver:
   predictor: true
   min_iterations: 1
   viscosity_derivative: 1.0
-  air_relief_lagged: false
+  air_relief_lagged: true
   reuse_factorisation: false
   refactor_iterations: 3
   krylov_max_iterations: 30
