@@ -171,6 +171,7 @@ def test_a_runaway_is_rejected_by_its_acceleration_and_the_checkpoint_is_before_
     assert proc.returncode == 3, proc.stdout + proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert "max_acceleration" in summary["message"] and "dt_min" in summary["message"], summary["message"]
+    assert "resume with a smaller time.dt_max" in summary["message"]
     assert summary["steps"] == 1 and summary["time"] == pytest.approx(DT), summary
     assert summary["rejected_attempts"]["inadmissible"]["attempts"] == summary["rejected_steps"] == 1
     state = json.loads((out / "checkpoint" / "state.json").read_text())
