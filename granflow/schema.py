@@ -524,8 +524,8 @@ SOLVER: Dict[str, Any] = {
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "max_acceleration": F(2e4, "m/s^2", "a step whose largest speed rises faster than this (the first step from "
-                          "rest or after a stage's restart excepted) is rejected as a runaway (a huge value turns the test off)",
-                          gt=0,
+                          "rest or after a stage's restart excepted) is rejected as a runaway (a huge value "
+                          "turns the test off)", gt=0,
                           source="measured: accepted steps of the stored benchmark runs rose at most 820 m/s^2; a "
                                  "runaway at 4.7e4 m/s^2 (docs/calibration.md#solver-max-acceleration)"),
     "theta_floor": F(-0.5, "m^2/s^2", "a step whose theta falls below this where granular is rejected: the "

@@ -4,8 +4,9 @@ A step is proposed by the StepController (BDF2 after the first, grown after easy
 linear extrapolation of the last two states (the predictor), solved, and checked for admissibility (the
 run's physical bounds, and the largest speed's rise since the last state: `runaway`). With
 `time.error_tolerance` the step's local truncation error is estimated from the distance to the quadratic
-extrapolation of the last three states (LocalError) and a step above the tolerance is rejected too. A failed, inadmissible or inaccurate step is retried from the last good state
-with a smaller step; at dt_min the controller raises StepFailure and `failure` says what failed last.
+extrapolation of the last three states (LocalError) and a step above the tolerance is rejected too. A
+failed, inadmissible or inaccurate step is retried from the last good state with a smaller step; at
+dt_min the controller raises StepFailure and `failure` says what failed last.
 """
 from __future__ import annotations
 
