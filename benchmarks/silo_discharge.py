@@ -7,6 +7,9 @@ balances, regime metrics, and the NRMSE of the samples' normalized fines fractio
 Writes results/silo_discharge.{csv,json,png}.
 
     .venv/bin/python benchmarks/silo_discharge.py [--jobs 2] [--variants 1.5:0.05 1:0.05 0.75:0.05 1:0.025]
+        [--collect]
+
+--collect tabulates the run folders already in results/silos instead of running them.
 """
 import argparse
 import json
@@ -49,9 +52,11 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--variants", nargs="+", default=["1.5:0.05", "1:0.05", "0.75:0.05", "1:0.025"],
                     help="mesh scale:dt_max pairs")
+    ap.add_argument("--collect", action="store_true", help="tabulate the run folders already there")
     args = ap.parse_args()
     plan_ = members([tuple(float(a) for a in v.split(":")) for v in args.variants])
-    run_members([m for *_, m in plan_], args.jobs)
+    if not args.collect:
+        run_members([m for *_, m in plan_], args.jobs)
     rows = []
     for name in CASES:
         sel = [(s, dt, m) for n, s, dt, m in plan_ if n == name]
@@ -60,12 +65,15 @@ def main():
             summ = json.loads((m.folder / "summary.json").read_text()) if (m.folder / "summary.json").is_file() else {}
             same_mesh = min([r for r in sel if r[0] == s], key=lambda r: r[1])[2]
             err, err_dt = curve_error(m, ref), curve_error(m, same_mesh)
+            stagnant = summ.get("stagnant_fraction", {})
             row = {"case": name, "mesh_scale": s, "dt_max": dt, "status": summ.get("status"),
-                   "cells": summ.get("cells"), "wall_time": summ.get("wall_time"), "steps": summ.get("steps"),
+                   "stop_reason": summ.get("stop_reason"), "end_time": summ.get("time"),
+                   "cells": summ.get("cells"), "wall_time": summ.get("wall_time"), "cpu_time": summ.get("cpu_time"),
+                   "steps": summ.get("steps"),
                    "rejected_steps": summ.get("rejected_steps"),
                    "newton_mean": summ.get("newton_iterations_per_step", {}).get("mean"),
                    "fraction_discharged": summ.get("fraction_discharged"), "flow_regime": summ.get("flow_regime"),
-                   "stagnant_at_0.3": summ.get("stagnant_fraction", {}).get("0.3"),
+                   **{f"stagnant_at_{f}": stagnant.get(f) for f in ("0.1", "0.3", "0.6")},
                    "granular_balance_error": summ.get("granular_balance", {}).get("relative_error"),
                    "fines_balance_error": summ.get("fines_balance", {}).get("relative_error"),
                    "mixing_index": summ.get("mixing_index"), "nrmse_to_finest": err,
