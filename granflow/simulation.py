@@ -265,7 +265,7 @@ class Run:
             message = (f"{exc}: SNES {failure['reason']} after {failure['iterations']} iterations at "
                        f"t = {failure['time']:.6g} s; largest residual in {hot.get('field')} at "
                        f"x = {hot.get('x')}" if failure else str(exc))
-            if failure and "solver.max_acceleration" in failure["reason"]:
+            if failure and failure["runaway"]:
                 message += ("; if the rise is a time-step instability, smaller steps pass it: resume with a smaller "
                             "time.dt_max and solver.max_acceleration raised for a short time, then with the case "
                             "(docs/calibration.md#solver-max-acceleration)")

@@ -125,8 +125,8 @@ class TimeStepper:
     def advance(self, t_end: float) -> StepResult:
         """Solve the next step towards t_end, retrying smaller until it is accepted (StepFailure at dt_min)."""
         m, ctl = self.model, self.controller
-        dt = ctl.propose(self.t, t_end, self.speed(), self.h)
-        speed_n = self.speed(m.w_n)
+        speed_n = self.speed(m.w_n)                # between steps w holds w_n: the CFL bound's speed too
+        dt = ctl.propose(self.t, t_end, speed_n, self.h)
         rejected = 0
         while True:
             m.set_time(self.t + dt)
@@ -138,7 +138,9 @@ class TimeStepper:
                 m.w.x.array[:] = m.w_n.x.array
             result = self.solver.solve()
             self.newton_total += result.iterations
-            problem = None if not result.converged else self.inadmissible() or self.runaway(dt, speed_n)
+            problem = None if not result.converged else self.inadmissible()
+            runaway = self.runaway(dt, speed_n) if result.converged and problem is None else None
+            problem = problem or runaway
             error = None
             if result.converged and problem is None and self.local_error is not None \
                     and self.local_error.ready(self.history):
@@ -156,7 +158,8 @@ class TimeStepper:
             tally["attempts"] += 1
             tally["newton_iterations"] += result.iterations
             m.w.x.array[:] = m.w_n.x.array
-            self.failure = {"time": self.t + dt, "dt": dt, "reason": reason, "iterations": result.iterations}
+            self.failure = {"time": self.t + dt, "dt": dt, "reason": reason, "iterations": result.iterations,
+                            "runaway": runaway is not None}
             rejected += 1
             self.rejected_total += 1
             self.log(f"\n  step at t = {self.t + dt:.6g} s, dt = {dt:.3g} s failed "
