@@ -58,6 +58,8 @@ LEVERS = {
     "air relief from the new phi": (["solver.air_relief_lagged=false"], {}, 1),      # the drum only (M1a)
     "max_iterations 15": (["solver.max_iterations=15"], {}, 1),    # the most an accepted silo step took
     "bt line search": (["solver.petsc_options.snes_linesearch_type=bt"], {}, 1),
+    "wall penalty on eta_g": (["solver.nitsche_viscosity=granular"], {}, 1),
+    "wall penalty on the mixture's eta": (["solver.nitsche_viscosity=mixture"], {}, 1),
     "frame lab": (["operation.frame=lab"], {}, 1),                                   # the drum only
     "frame lab, dt_max 0.25 s": (["operation.frame=lab", "time.dt_max=0.25"], {}, 1),
     "Newton-Krylov on the last LU": (["solver.reuse_factorisation=true"], {}, 1),

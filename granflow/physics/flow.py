@@ -85,7 +85,9 @@ def wall_slip(ctx, mix, u, p, v, q):
     tau_nn = ufl.dot(n, ufl.dot(mix.stress(v, q), n))
     slip_length = ctx.const(case.material.slip_ratio) * mix.diameter
     beta = ctx.const(case.solver.nitsche_penalty)
-    return (-sigma_nn * vn - tau_nn * un + beta * mix.eta / ctx.h * un * vn
+    # the penalty's viscosity: the mixture's, or the granular one also where air touches the wall
+    eta_penalty = mix.eta if case.solver.nitsche_viscosity == "mixture" else mix.eta_g
+    return (-sigma_nn * vn - tau_nn * un + beta * eta_penalty / ctx.h * un * vn
             + mix.eta / slip_length * ufl.dot(ut, vt)) * w * ds
 
 
