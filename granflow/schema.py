@@ -521,9 +521,12 @@ SOLVER: Dict[str, Any] = {
     "nitsche_penalty": F(1000.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0,
                          source="measured: 20 let a silo's wall leak where the outlet flow turns "
                                 "(docs/calibration.md#solver-nitsche-penalty)"),
-    "nitsche_viscosity": S("mixture", "the viscosity eta of the walls' Nitsche penalty beta eta/h: mixture (the "
-                           "mixture's, P2), or granular (eta_g, also where air touches the wall)",
-                           choices=("mixture", "granular")),
+    "nitsche_viscosity": S("granular", "the viscosity eta of the walls' Nitsche penalty beta eta/h (u.n)(v.n): "
+                           "granular (eta_g, also where air touches the wall), or mixture (the mixture's, P2: "
+                           "the air's where air touches the wall)", choices=("granular", "mixture"),
+                           source="measured: with the mixture's the funnel silo's wall leaked 1.9 % of the "
+                                  "discharge through its air and two silo runs failed "
+                                  "(docs/calibration.md#solver-nitsche-viscosity)"),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "max_acceleration": F(2e4, "m/s^2", "a step whose largest speed rises faster than this (the first step from "

@@ -64,7 +64,8 @@ def side_wall_friction(ctx, mix, u):
 
 
 def wall_slip(ctx, mix, u, p, v, q):
-    """Navier slip (u - u_w)_t = lambda du_t/dn with (u - u_w).n = 0 by symmetric Nitsche on `wall` facets.
+    """Navier slip (u - u_w)_t = lambda du_t/dn with (u - u_w).n = 0 by symmetric Nitsche on `wall` facets,
+    its penalty beta eta_p/h on the granular viscosity (solver.nitsche_viscosity).
 
     The tangential traction is -(eta/lambda) (u - u_w)_t, so slip vanishes where granular (eta large) and
     the wall is free slip where only air touches it (eta -> eta_a). u_w is the wall's velocity in the solved
@@ -85,8 +86,9 @@ def wall_slip(ctx, mix, u, p, v, q):
     tau_nn = ufl.dot(n, ufl.dot(mix.stress(v, q), n))
     slip_length = ctx.const(case.material.slip_ratio) * mix.diameter
     beta = ctx.const(case.solver.nitsche_penalty)
-    # the penalty's viscosity: the mixture's, or the granular one also where air touches the wall
-    eta_penalty = mix.eta if case.solver.nitsche_viscosity == "mixture" else mix.eta_g
+    # (M2n) the penalty holds u.n = 0 with the granular viscosity wherever the wall is: the mixture's is
+    # the air's where air touches the wall, and let air carrying the grains' pressure through it
+    eta_penalty = mix.eta_g if case.solver.nitsche_viscosity == "granular" else mix.eta
     return (-sigma_nn * vn - tau_nn * un + beta * eta_penalty / ctx.h * un * vn
             + mix.eta / slip_length * ufl.dot(ut, vt)) * w * ds
 

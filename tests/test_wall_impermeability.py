@@ -1,0 +1,33 @@
+"""The silo's wall holds air as well as grains (M2, u.n = 0 by Nitsche): over the coarse funnel silo's first
+second, the volume flux through the wall, int |u.n| dA, stays below 1 % of the outlet's discharge. The
+bound was set before measuring. A penalty on the mixture's viscosity (solver.nitsche_viscosity: mixture) is
+as weak as the air's viscosity where air touches the wall, and leaked 1.9 % of the discharge there."""
+from pathlib import Path
+
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+
+from granflow.case import load_case
+from granflow.simulation import Run
+
+ROOT = Path(__file__).resolve().parents[1]
+COARSE = ["time.end_time=1.0", "scene.mesh.size=0.008", "scene.mesh.outlet_size=0.003", "output.interval=0.5"]
+
+
+def boundary_flux(model, integrand_of_un, boundary):
+    ctx = model.ctx
+    un = ufl.dot(ctx.fields.u.now, ufl.FacetNormal(model.mesh))
+    form = fem.form(integrand_of_un(un) * ctx.ops.weight * ctx.ds(boundary))
+    return MPI.COMM_WORLD.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+
+
+def test_the_wall_does_not_leak_where_air_touches_it(tmp_path):
+    case = load_case(ROOT / "cases" / "silo_funnel.yaml", COARSE)
+    run = Run(case, tmp_path / "silo", quiet=True)
+    assert run.execute() == 0
+    leak = boundary_flux(run.model, abs, "wall")
+    discharge = boundary_flux(run.model, lambda un: un, "outlet")
+    print(f"wall |u.n| flux {leak:.3e}, outlet flux {discharge:.3e}: {leak / discharge:.2e} of the discharge")
+    assert discharge > 0
+    assert leak < 0.01 * discharge
