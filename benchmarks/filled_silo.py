@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-from _results import OUT, ROOT, plot_series, run_granflow, write_table
+from _results import OUT, ROOT, WALL_PENALTY_ON_MIXTURE, plot_series, run_granflow, write_table
 
 from granflow.postprocess.silo import nrmse, samples_of
 
@@ -46,7 +46,7 @@ def main():
     procs = {}
     if not a.collect:
         for name, sets in runs.items():          # both at once: one core each
-            procs[name] = run_granflow(case, base / name, sets, wait=False)
+            procs[name] = run_granflow(case, base / name, sets + [WALL_PENALTY_ON_MIXTURE], wait=False)
         for p in procs.values():
             p.wait()
     rows, curves = [], []

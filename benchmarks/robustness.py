@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 from typing import Optional
 
-from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, run_granflow, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, WALL_PENALTY_ON_MIXTURE, run_granflow, write_table
 
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.yaml"))
 
@@ -49,10 +49,10 @@ def main():
         for law in a.laws:
             folder = OUT / "robustness" / (f"{name}_{law}" + ("_full" if a.full else ""))
             if not a.collect and not covered(folder, window):
-                # the whole runs (60 s tumblers) were made before the relief was lagged: pinned
+                # made before the walls' penalty on eta_g (and the whole 60 s runs before the relief was lagged): pinned
                 end = [RELIEF_FROM_NEW_PHI] if a.full else [f"time.end_time={window}"]
-                run_granflow(ROOT / "cases" / f"{name}.yaml", folder, [f"physics.rheology.law={law}"] + end, quiet=False,
-                             silent=True)
+                sets = [f"physics.rheology.law={law}", WALL_PENALTY_ON_MIXTURE] + end
+                run_granflow(ROOT / "cases" / f"{name}.yaml", folder, sets, quiet=False, silent=True)
             summary_file = folder / "summary.json"
             if not summary_file.exists():
                 rows.append({"case": name, "law": law, "status": "no summary"})
