@@ -32,7 +32,8 @@ def folder_for(frame, size):
 
 def run(frame, size):
     folder = folder_for(frame, size)
-    sets = [f"operation.frame={frame}", f"scene.mesh.size={size}", f"time.end_time={REVOLUTION:.4f}", WALL_PENALTY_ON_MIXTURE]
+    sets = [f"operation.frame={frame}", f"scene.mesh.size={size}", f"time.end_time={REVOLUTION:.4f}",
+            WALL_PENALTY_ON_MIXTURE]
     run_granflow(CASE, folder, sets, silent=True)
 
 
