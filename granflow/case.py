@@ -455,6 +455,9 @@ def _derived_defaults(case: CaseDraft) -> None:
     if rh.interface_pressure_band is None:
         # mu_I in silos: the band floor made Newton 2-cycle at the wall's contact line (schema source)
         rh["interface_pressure_band"] = 2.0 if case.is_tumbler or rh.law == "nonlocal_fluidity" else 0.0
+    if case.solver.nitsche_viscosity is None:
+        # mu_I's eta_g is its cap in the air (a small shear rate): as the walls' penalty it stalled Newton
+        case.solver["nitsche_viscosity"] = "mixture" if rh.law == "mu_I" else "granular"
     if sc.mesh.size is None and sc.family in schema.MESH_SIZE_DEFAULTS:     # a user geometry must state it
         sc.mesh["size"] = schema.MESH_SIZE_DEFAULTS[sc.family]
     if ph.interface_params.thickness is None and sc.mesh.size is not None:

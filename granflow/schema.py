@@ -521,12 +521,13 @@ SOLVER: Dict[str, Any] = {
     "nitsche_penalty": F(1000.0, "-", "beta of the Nitsche term beta eta/h (u.n)(v.n) on walls", gt=0,
                          source="measured: 20 let a silo's wall leak where the outlet flow turns "
                                 "(docs/calibration.md#solver-nitsche-penalty)"),
-    "nitsche_viscosity": S("granular", "the viscosity eta of the walls' Nitsche penalty beta eta/h (u.n)(v.n): "
-                           "granular (eta_g, also where air touches the wall), or mixture (the mixture's, P2: "
-                           "the air's where air touches the wall)", choices=("granular", "mixture"),
-                           source="measured: with the mixture's the funnel silo's wall leaked 1.9 % of the "
-                                  "discharge through its air and two silo runs failed "
-                                  "(docs/calibration.md#solver-nitsche-viscosity)"),
+    "nitsche_viscosity": S(None, "the viscosity eta of the walls' Nitsche penalty beta eta/h (u.n)(v.n): granular "
+                           "(eta_g, also where air touches the wall), or mixture (the mixture's, P2: the air's where "
+                           "air touches the wall); null = the law's: granular (artoni_theta, nonlocal_fluidity), "
+                           "mixture (mu_I)", choices=("granular", "mixture"), optional=True,
+                           source="measured: on the mixture's the funnel silo's wall leaked 1.9 % of the discharge "
+                                  "through its air and two silo runs failed; mu_I's eta_g in air is its cap, which "
+                                  "stalled its start-ups (docs/calibration.md#solver-nitsche-viscosity)"),
     "max_speed": F(None, "m/s", "a step whose max |u| exceeds this is rejected as non-physical; null = "
                    "20 sqrt(|g| L), L the scene size", gt=0, optional=True),
     "max_acceleration": F(2e4, "m/s^2", "a step whose largest speed rises faster than this (the first step from "

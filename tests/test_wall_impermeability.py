@@ -1,4 +1,4 @@
-"""The silo's wall holds air as well as grains (M2, u.n = 0 by Nitsche): over the coarse funnel silo's first
+"""The silo's wall holds air as well as grains (M2n, u.n = 0 by Nitsche): over the coarse funnel silo's first
 second, the volume flux through the wall, int |u.n| dA, stays below 1 % of the outlet's discharge. The
 bound was set before measuring. A penalty on the mixture's viscosity (solver.nitsche_viscosity: mixture) is
 as weak as the air's viscosity where air touches the wall, and leaked 1.9 % of the discharge there."""
@@ -31,3 +31,12 @@ def test_the_wall_does_not_leak_where_air_touches_it(tmp_path):
     print(f"wall |u.n| flux {leak:.3e}, outlet flux {discharge:.3e}: {leak / discharge:.2e} of the discharge")
     assert discharge > 0
     assert leak < 0.01 * discharge
+
+
+def test_the_penalty_viscosity_is_the_laws_unless_the_case_states_it():
+    silo = ROOT / "cases" / "silo_funnel.yaml"
+    resolved = {law: load_case(silo, [f"physics.rheology.law={law}"]).solver.nitsche_viscosity
+                for law in ("artoni_theta", "mu_I", "nonlocal_fluidity")}
+    assert resolved == {"artoni_theta": "granular", "mu_I": "mixture", "nonlocal_fluidity": "granular"}
+    stated = load_case(silo, ["physics.rheology.law=mu_I", "solver.nitsche_viscosity=granular"])
+    assert stated.solver.nitsche_viscosity == "granular"

@@ -86,8 +86,8 @@ def wall_slip(ctx, mix, u, p, v, q):
     tau_nn = ufl.dot(n, ufl.dot(mix.stress(v, q), n))
     slip_length = ctx.const(case.material.slip_ratio) * mix.diameter
     beta = ctx.const(case.solver.nitsche_penalty)
-    # (M2n) the penalty holds u.n = 0 with the granular viscosity wherever the wall is: the mixture's is
-    # the air's where air touches the wall, and let air carrying the grains' pressure through it
+    # (M2n) the penalty holds u.n = 0 with the granular viscosity wherever the wall is (the default but for
+    # mu_I): the mixture's is the air's where air touches the wall, and let air through it
     eta_penalty = mix.eta_g if case.solver.nitsche_viscosity == "granular" else mix.eta
     return (-sigma_nn * vn - tau_nn * un + beta * eta_penalty / ctx.h * un * vn
             + mix.eta / slip_length * ufl.dot(ut, vt)) * w * ds
