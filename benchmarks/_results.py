@@ -20,9 +20,8 @@ ROOT = OUT.parents[1]
 # by +0.12 d and the angle by -0.03 deg (results/speed_full.csv).
 RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 # The walls' Nitsche penalty on the mixture's viscosity, the default before aca27a8 (the granular one since,
-# but for mu_I,
-# docs/calibration.md#solver-nitsche-viscosity): the benchmarks not re-run since pin it so that they regenerate
-# their tables (re-run with it: speed, dem_validation, silo_discharge, segregation_coupling).
+# but for mu_I; docs/calibration.md#solver-nitsche-viscosity): the benchmarks not re-run since pin it so that
+# they regenerate their tables (re-run with it: speed, dem_validation, silo_discharge, segregation_coupling).
 WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 
 
