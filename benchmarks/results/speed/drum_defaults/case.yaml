@@ -93,6 +93,7 @@ physics:
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
+  frame: tumbler
   outlet_mode: rate
   outlet_rate: null
   planar_depth: null
@@ -109,6 +110,7 @@ operation:
   rest_time: 1.0
   stop_fraction: 0.95
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 5.0
   dt_initial: 0.001
@@ -145,7 +147,9 @@ solver:
   quadrature_degree: 4
   coupling: split
   nitsche_penalty: 1000.0
+  nitsche_viscosity: granular
   max_speed: null
+  max_acceleration: 20000.0
   theta_floor: -0.5
   fraction_tolerance: 0.05
   fines_volume_bound: 0.5
@@ -153,7 +157,12 @@ solver:
   min_iterations: 1
   viscosity_derivative: 1.0
   air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10

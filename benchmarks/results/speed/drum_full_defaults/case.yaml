@@ -147,7 +147,9 @@ solver:
   quadrature_degree: 4
   coupling: split
   nitsche_penalty: 1000.0
+  nitsche_viscosity: granular
   max_speed: null
+  max_acceleration: 20000.0
   theta_floor: -0.5
   fraction_tolerance: 0.05
   fines_volume_bound: 0.5
@@ -160,7 +162,7 @@ solver:
   krylov_max_iterations: 30
   krylov_rtol: 0.0001
   max_iterations: 25
-  divergence_tolerance: 10000.0
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10

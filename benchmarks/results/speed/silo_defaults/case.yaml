@@ -51,6 +51,7 @@ physics:
     mu_infinity: 0.0
     regularisation: barker_gray
     nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
     yield_smoothing: 0.01
     interface_pressure_band: 0.0
     regularisation_alpha: 1.9
@@ -72,6 +73,9 @@ physics:
     diffusivity: 0.0
     shear_diffusion: 0.0
     upwind_factor: 0.5
+    stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
@@ -92,6 +96,7 @@ physics:
       concentration: one_minus_omega
 operation:
   rotation_speed: 0.3
+  frame: tumbler
   outlet_mode: rate
   outlet_rate: 2.2e-05
   planar_depth: null
@@ -108,6 +113,7 @@ operation:
   rest_time: 1.0
   stop_fraction: 0.95
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 10.0
   dt_initial: 0.001
@@ -146,14 +152,22 @@ solver:
   quadrature_degree: 4
   coupling: split
   nitsche_penalty: 1000.0
+  nitsche_viscosity: granular
   max_speed: null
+  max_acceleration: 20000.0
   theta_floor: -0.5
   fraction_tolerance: 0.05
   fines_volume_bound: 0.5
   predictor: true
   min_iterations: 1
   viscosity_derivative: 1.0
+  air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10
