@@ -152,7 +152,9 @@ solver:
   quadrature_degree: 4
   coupling: split
   nitsche_penalty: 1000.0
+  nitsche_viscosity: granular
   max_speed: null
+  max_acceleration: 20000.0
   theta_floor: -0.5
   fraction_tolerance: 0.05
   fines_volume_bound: 0.5
