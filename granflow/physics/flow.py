@@ -65,7 +65,7 @@ def side_wall_friction(ctx, mix, u):
 
 def wall_slip(ctx, mix, u, p, v, q):
     """Navier slip (u - u_w)_t = lambda du_t/dn with (u - u_w).n = 0 by symmetric Nitsche on `wall` facets,
-    its penalty beta eta_p/h on the granular viscosity (solver.nitsche_viscosity).
+    its penalty beta eta_p/h on the viscosity solver.nitsche_viscosity names (the granular one but for mu_I).
 
     The tangential traction is -(eta/lambda) (u - u_w)_t, so slip vanishes where granular (eta large) and
     the wall is free slip where only air touches it (eta -> eta_a). u_w is the wall's velocity in the solved
