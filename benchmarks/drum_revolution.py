@@ -10,7 +10,7 @@ import argparse
 import json
 import math
 
-from _results import OUT, ROOT, WALL_PENALTY_ON_MIXTURE, plot_series, run_granflow, write_table
+from _results import OUT, ROOT, plot_series, run_granflow, write_table
 
 
 
@@ -18,7 +18,7 @@ def run(speed, size, folder, extra):
     end = 2 * math.pi / speed
     run_granflow(ROOT / "cases" / "drum.yaml", folder,
                  [f"operation.rotation_speed={speed}", f"scene.mesh.size={size}", "scene.mesh.surface_size=null",
-                  f"time.end_time={end}", f"output.interval={end / 20}", WALL_PENALTY_ON_MIXTURE] + list(extra))
+                  f"time.end_time={end}", f"output.interval={end / 20}"] + list(extra))
     return json.loads((folder / "summary.json").read_text())
 
 
