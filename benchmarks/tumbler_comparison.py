@@ -31,7 +31,7 @@ def thesis_values():
 
 def tumblers(jobs, extra, collect=False):
     out = OUT / "tumblers"
-    common = [WALL_PENALTY_ON_MIXTURE] + list(extra)
+    common = list(extra)
     cases = [str(ROOT / "cases" / f"{n}.yaml") for n in ("drum", "sdc", "adc")]
     members = plan(cases, [], common, out)
     if not collect:
