@@ -22,7 +22,7 @@ RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 # The walls' Nitsche penalty on the mixture's viscosity, the default before aca27a8 (the granular one since,
 # but for mu_I; docs/calibration.md#solver-nitsche-viscosity): the benchmarks not re-run since pin it so that
 # they regenerate their tables (re-run with it: speed, dem_validation, silo_discharge, segregation_coupling,
-# drum_revolution, regularisation, tumbler_comparison's part 1).
+# drum_revolution, regularisation, tumbler_comparison's part 1, robustness's windows).
 WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 
 

@@ -49,9 +49,10 @@ def main():
         for law in a.laws:
             folder = OUT / "robustness" / (f"{name}_{law}" + ("_full" if a.full else ""))
             if not a.collect and not covered(folder, window):
-                # made before the walls' penalty on eta_g (and the whole 60 s runs before the relief was lagged): pinned
-                end = [RELIEF_FROM_NEW_PHI] if a.full else [f"time.end_time={window}"]
-                sets = [f"physics.rheology.law={law}", WALL_PENALTY_ON_MIXTURE] + end
+                # the whole runs (60 s tumblers) were made before the relief was lagged and before the walls'
+                # penalty on eta_g: pinned
+                end = [RELIEF_FROM_NEW_PHI, WALL_PENALTY_ON_MIXTURE] if a.full else [f"time.end_time={window}"]
+                sets = [f"physics.rheology.law={law}"] + end
                 run_granflow(ROOT / "cases" / f"{name}.yaml", folder, sets, quiet=False, silent=True)
             summary_file = folder / "summary.json"
             if not summary_file.exists():
