@@ -15,10 +15,11 @@ ROOT = Path(__file__).resolve().parents[1]
 COARSE = ["time.end_time=1.0", "scene.mesh.size=0.008", "scene.mesh.outlet_size=0.003", "output.interval=0.5"]
 
 
-def boundary_flux(model, integrand_of_un, boundary):
+def wall_leak(model):
+    """int |u.n| dA over the wall (2 pi r weight when axisymmetric, as Model.outlet_flux's), over ranks."""
     ctx = model.ctx
     un = ufl.dot(ctx.fields.u.now, ufl.FacetNormal(model.mesh))
-    form = fem.form(integrand_of_un(un) * ctx.ops.weight * ctx.ds(boundary))
+    form = fem.form(abs(un) * ctx.ops.volume_weight * ctx.ds("wall"))
     return MPI.COMM_WORLD.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
 
@@ -26,8 +27,8 @@ def test_the_wall_does_not_leak_where_air_touches_it(tmp_path):
     case = load_case(ROOT / "cases" / "silo_funnel.yaml", COARSE)
     run = Run(case, tmp_path / "silo", quiet=True)
     assert run.execute() == 0
-    leak = boundary_flux(run.model, abs, "wall")
-    discharge = boundary_flux(run.model, lambda un: un, "outlet")
+    leak = wall_leak(run.model)
+    discharge = run.model.outlet_flux(1.0)
     print(f"wall |u.n| flux {leak:.3e}, outlet flux {discharge:.3e}: {leak / discharge:.2e} of the discharge")
     assert discharge > 0
     assert leak < 0.01 * discharge
