@@ -76,6 +76,11 @@ LEVERS = {
     # the flow's element: P1 velocity and pressure, stabilised (M1s), in place of Taylor-Hood
     "equal-order flow": (["solver.flow_element=equal_order"], {}, 1),
     "equal-order flow, pspg_scale 0.3": (["solver.flow_element=equal_order", "solver.pspg_scale=0.3"], {}, 1),
+    "equal-order flow, dt_max 0.1 s": (["solver.flow_element=equal_order", "time.dt_max=0.1"], {}, 1),
+    "equal-order flow, no line search": (["solver.flow_element=equal_order",
+                                          "solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
+    "equal-order flow, error control 1e-2": (["solver.flow_element=equal_order", "time.error_tolerance=1e-2",
+                                              "time.dt_max=1.0"], {}, 1),
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
