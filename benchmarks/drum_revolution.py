@@ -14,7 +14,7 @@ import argparse
 import json
 import math
 
-from _results import OUT, ROOT, plot_series, run_granflow, write_table
+from _results import DRUM_SOLVER_BEFORE, OUT, ROOT, plot_series, run_granflow, write_table
 
 
 
@@ -41,10 +41,11 @@ def main():
     ap.add_argument("--sizes", type=float, nargs="+", default=[0.01, 0.0075, 0.005])
     ap.add_argument("--set", dest="extra", action="append", default=[])
     ap.add_argument("--table-only", action="store_true", help="only rebuild the table from existing runs")
-    ap.add_argument("--element", choices=["equal_order"], help="the flow's element (default: the case's)")
+    ap.add_argument("--element", choices=["equal_order"], help="the flow's element (default: Taylor-Hood)")
     args = ap.parse_args()
     suffix = "_eo" if args.element else ""
-    extra = args.extra + ([f"solver.flow_element={args.element}"] if args.element else [])
+    # pinned to the drum case's solver before (Taylor-Hood, l2, an LU per iteration), which made these tables
+    extra = DRUM_SOLVER_BEFORE + args.extra + ([f"solver.flow_element={args.element}"] if args.element else [])
     if not args.table_only:
         for speed in args.speeds:
             for size in args.sizes:

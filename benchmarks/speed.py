@@ -33,10 +33,14 @@ from pathlib import Path
 import numpy as np
 
 import dem_validation
-from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
+from _results import DRUM_SOLVER_BEFORE, OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
          "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml"}          # dem_silo: --full only
+# Every run of a scene starts from these overrides, a lever's own after them: the drum's rows were measured
+# on the drum case's solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
+# "defaults"; the case's solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
+SCENE_PINS = {"drum": DRUM_SOLVER_BEFORE}
 # lever name -> (case overrides, environment, MPI ranks)
 LEVERS = {
     "defaults": ([], {}, 1),
@@ -79,12 +83,19 @@ LEVERS = {
     "equal-order flow, dt_max 0.1 s": (["solver.flow_element=equal_order", "time.dt_max=0.1"], {}, 1),
     "equal-order flow, no line search": (["solver.flow_element=equal_order",
                                           "solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
+    # the funnel silo's mesh 0.75x (silo_discharge.py's finer one), on the equal-order element
+    "equal-order flow, mesh 0.75x": (["solver.flow_element=equal_order", "scene.mesh.size=0.003",
+                                      "scene.mesh.outlet_size=0.001125"], {}, 1),
+    "equal-order flow, no line search, Newton-Krylov on the last LU": (
+        ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
+         "solver.reuse_factorisation=true"], {}, 1),
     "equal-order flow, error control 1e-2": (["solver.flow_element=equal_order", "time.error_tolerance=1e-2",
                                               "time.dt_max=1.0"], {}, 1),
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",
-                        "frame lab", "frame lab, dt_max 0.25 s"],
+                        "frame lab", "frame lab, dt_max 0.25 s", "equal-order flow, no line search",
+                        "equal-order flow, no line search, Newton-Krylov on the last LU"],
                "dem_silo": ["defaults", "dt_max 0.01 s", "dt_max 0.02 s", "dt_max 0.05 s", "error control 1e-2",
                             "error control 3e-3", "mpirun -n 2"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
@@ -108,7 +119,8 @@ def run(scene, label, sets, env, ranks, window, collect):
         return folder
     if not collect:
         window_set = [] if window is None else [f"time.end_time={window}"]      # None: the case's own
-        run_granflow(CASES[scene.removesuffix("_full")], folder, window_set + list(sets), silent=True, ranks=ranks,
+        base = scene.removesuffix("_full")
+        run_granflow(CASES[base], folder, window_set + SCENE_PINS.get(base, []) + list(sets), silent=True, ranks=ranks,
                      env=env, root=CHECKOUTS.get(label, ROOT))
     return folder
 
@@ -162,6 +174,11 @@ def row(scene, label, folder, reference, window):
     return out
 
 
+# the funnel silo on the mesh 0.75x the default's (Taylor-Hood, benchmarks/silo_discharge.py): the nearest to
+# a converged answer the benchmarks hold, against which an element's or a step's error is set beside the mesh's
+FINER_SILO = OUT / "silos" / "silo_funnel__scale-0.75__dtmax-0.05"
+
+
 def samples_error(folder, reference):
     """The whole discharge: NRMSE of the normalised fines fraction of the outlet samples against the
     reference's (sample by sample), the fraction discharged and the balances."""
@@ -175,6 +192,12 @@ def samples_error(folder, reference):
            "fines_balance_error": s["fines_balance"]["relative_error"]}
     if folder != reference:
         out["samples_nrmse"] = float(np.sqrt(np.mean((np.array(a[:n]) - np.array(b[:n])) ** 2)) / np.mean(b[:n]))
+    if (FINER_SILO / "samples.csv").is_file():       # silo_discharge.py's run on the 1.33x finer mesh
+        from granflow.postprocess.silo import nrmse, samples_of
+        mine, finer = samples_of(folder), samples_of(FINER_SILO)
+        out["samples_nrmse_to_finer_mesh"] = nrmse(
+            [r["fraction_discharged"] for r in mine], [r["normalized_fines_fraction"] for r in mine],
+            [r["fraction_discharged"] for r in finer], [r["normalized_fines_fraction"] for r in finer])
     return out
 
 
@@ -245,7 +268,8 @@ def profile(scene, window, collect):
     stats_file = folder.parent / f"{scene}_profile.pstats"
     if not collect:
         folder.parent.mkdir(parents=True, exist_ok=True)
-        run_granflow(CASES[scene], folder, [f"time.end_time={window}"], silent=True, profile=stats_file)
+        run_granflow(CASES[scene], folder, [f"time.end_time={window}"] + SCENE_PINS.get(scene, []), silent=True,
+                     profile=stats_file)
     st = pstats.Stats(str(stats_file)).stats          # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
     total = sum(v[2] for v in st.values())
     groups = {g: [0, 0.0] for g in PROFILE_GROUPS.values()}
@@ -288,14 +312,21 @@ def readme_table(readme):
                                           f"{m['load_average_end']:.1f} at the end")
 
     shown = {("silo", "defaults"): "`cases/silo_funnel.yaml`, the whole discharge",
-             ("drum", "defaults"): "`cases/drum.yaml`, one revolution (21 s)",
-             ("drum", "frame lab"): "the same drum with `operation.frame: lab` (its h/d differs: docs/validation.md#speed)",
+             ("drum", "equal-order flow, no line search, Newton-Krylov on the last LU"):
+                 "`cases/drum.yaml`, one revolution (21 s)",
+             ("drum", "defaults"): "the same drum on Taylor-Hood, the l2 line search and an LU per Newton iteration "
+                                   "(the drum case's solver before)",
+             ("drum", "frame lab"): "that Taylor-Hood drum with `operation.frame: lab` (its h/d differs: "
+                                    "docs/validation.md#speed)",
              ("dem_silo", "defaults"): "`cases/dem_silo_flat.yaml`, the DEM silo's whole discharge (12 s; LIGGGHTS: 1611 s)",
              ("silo", "equal-order flow"): "the funnel silo with `solver.flow_element: equal_order`",
-             ("drum", "equal-order flow"): "the drum with `solver.flow_element: equal_order`",
+             ("drum", "equal-order flow"): "the drum on the equal-order element with the l2 line search and an LU "
+                                           "per iteration",
              ("dem_silo", "equal-order flow"): "the DEM silo with `solver.flow_element: equal_order`"}
+    order = list(shown)
     runs = [(shown[(r["scene"], r["lever"])], r, run_folder(f"{r['scene']}_full", r["lever"]))
-            for r in table("speed_full") if (r["scene"], r["lever"]) in shown]
+            for r in sorted((r for r in table("speed_full") if (r["scene"], r["lever"]) in shown),
+                            key=lambda r: order.index((r["scene"], r["lever"])))]
     lines = ["| run | cells | wall time | CPU time | steps (rejected) | Newton iterations | machine |",
              "|---|---|---|---|---|---|---|"]
     for what, r, folder in runs:

@@ -22,5 +22,10 @@ physics:
   segregation: false     # kinematic run: no omega field
 operation:
   rotation_speed: 0.3    # thesis table 3.2
+solver:                  # measured (benchmarks/speed.py --full, one revolution; docs/calibration.md#the-drum-cases-solver):
+  flow_element: equal_order   # 91 s of CPU against Taylor-Hood's 318 s with the two below, h/d +0.65 d, angle -1.06 deg
+  reuse_factorisation: true   # Newton-Krylov on the last LU: 3192 LUs for 8574 Newton iterations over 60 s
+  petsc_options:
+    snes_linesearch_type: basic   # the full Newton step: one residual per iteration instead of l2's three
 time:
   end_time: 60.0         # thesis 3.2

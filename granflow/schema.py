@@ -571,10 +571,12 @@ SOLVER: Dict[str, Any] = {
                            source="benchmarks/speed.py --full: the drum's revolution in 3904 Newton iterations "
                                   "against 4720 (docs/validation.md#speed)"),
     "reuse_factorisation": B(False, "Newton-Krylov: each Newton system is solved by GMRES preconditioned with the "
-                             "last LU factorisation, kept across iterations and steps and refactored only when GMRES "
-                             "needed more than solver.refactor_iterations (false: a new LU every Newton iteration)",
-                             source="benchmarks/speed.py: 7-12 % slower on the default silo's and drum's windows "
-                                    "(docs/validation.md#speed)"),
+                             "LU factorisation of the step's first iteration, kept over the step's iterations and "
+                             "refactored when GMRES needed more than solver.refactor_iterations (false: a new LU "
+                             "every Newton iteration)",
+                             source="benchmarks/speed.py: with the factors kept across steps too, 7-12 % slower on "
+                                    "the default silo's and Taylor-Hood drum's windows; on the equal-order drum "
+                                    "faster (docs/calibration.md#the-drum-cases-solver)"),
     "refactor_iterations": I(3, "-", "reuse_factorisation: GMRES iterations beyond which the next Newton iteration "
                              "refactors", gt=0,
                              source="measured: the best of four pairs with krylov_rtol on the drum's first 2 s, none "

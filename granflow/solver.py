@@ -1,6 +1,6 @@
 """One PETSc SNES over the active blocks: Newton with line search, a MUMPS LU every iteration by default
-or GMRES on the last LU's factors (solver.reuse_factorisation), every PETSc option overridable from the
-case (solver.petsc_options)."""
+or GMRES on the step's last LU factors (solver.reuse_factorisation), every PETSc option overridable from
+the case (solver.petsc_options)."""
 from __future__ import annotations
 
 import functools
@@ -263,6 +263,9 @@ class NonlinearSolver:
         self._refactor = False
 
     def solve(self) -> SolveResult:
+        # a step's first Newton iteration factorises (reuse_factorisation keeps factors within a step only):
+        # a step's solve then depends on its start alone, so a resumed run repeats the uninterrupted one
+        self._refactor = True
         self.w.vector.copy(self.x)
         try:
             self.snes.solve(None, self.x)

@@ -1,5 +1,5 @@
 """Newton-Krylov on the last LU factorisation (solver.reuse_factorisation): GMRES preconditioned with factors
-kept across Newton iterations and steps solves the same Newton systems, so a slumping bed's first steps
+kept across a step's Newton iterations solves the same Newton systems, so a slumping bed's first steps
 reach the same state as a new LU every iteration, with fewer factorisations. The factorisations are
 counted by PETSc's own log (MatLUFactorNum), so the count cannot drift from what PETSc did: SNES sets the
 preconditioner's reuse flag itself after each Jacobian, and a flag set on the KSP is overwritten."""
@@ -65,5 +65,5 @@ def test_reused_factors_reach_the_same_state_with_fewer_factorisations():
     # a new LU for every Newton iteration without reuse, and PETSc did what the solver counted
     assert fresh_lu == fresh_counts["lu_factorisations"] == fresh_its
     assert fresh_counts["krylov_iterations"] == fresh_its          # preonly: one application each
-    assert kept_lu == kept_counts["lu_factorisations"] < kept_its
+    assert STEPS <= kept_lu == kept_counts["lu_factorisations"] < kept_its   # each step's first iteration factorises
     assert kept_counts["krylov_iterations"] > kept_its             # GMRES works for the kept factors
