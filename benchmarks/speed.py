@@ -41,6 +41,8 @@ CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "
 # on the drum case's solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
 # "defaults"; the case's solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
 SCENE_PINS = {"drum": DRUM_SOLVER_BEFORE}
+DRUM_CASE_SOLVER = ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
+                    "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
 # lever name -> (case overrides, environment, MPI ranks)
 LEVERS = {
     "defaults": ([], {}, 1),
@@ -86,9 +88,9 @@ LEVERS = {
     # the funnel silo's mesh 0.75x (silo_discharge.py's finer one), on the equal-order element
     "equal-order flow, mesh 0.75x": (["solver.flow_element=equal_order", "scene.mesh.size=0.003",
                                       "scene.mesh.outlet_size=0.001125"], {}, 1),
-    "equal-order flow, no line search, Newton-Krylov on the last LU": (
-        ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
-         "solver.reuse_factorisation=true"], {}, 1),
+    "equal-order flow, no line search, Newton-Krylov on the last LU": (DRUM_CASE_SOLVER, {}, 1),
+    # the drum case's own 60 s (issue 15's target), its h/d at 60 s against the defaults' at one revolution
+    "the drum case's 60 s": (DRUM_CASE_SOLVER + ["time.end_time=60"], {}, 1),
     "equal-order flow, error control 1e-2": (["solver.flow_element=equal_order", "time.error_tolerance=1e-2",
                                               "time.dt_max=1.0"], {}, 1),
 }
@@ -314,6 +316,7 @@ def readme_table(readme):
     shown = {("silo", "defaults"): "`cases/silo_funnel.yaml`, the whole discharge",
              ("drum", "equal-order flow, no line search, Newton-Krylov on the last LU"):
                  "`cases/drum.yaml`, one revolution (21 s)",
+             ("drum", "the drum case's 60 s"): "`cases/drum.yaml`, its whole 60 s",
              ("drum", "defaults"): "the same drum on Taylor-Hood, the l2 line search and an LU per Newton iteration "
                                    "(the drum case's solver before)",
              ("drum", "frame lab"): "that Taylor-Hood drum with `operation.frame: lab` (its h/d differs: "
