@@ -91,6 +91,9 @@ LEVERS = {
     "equal-order flow, no line search, Newton-Krylov on the last LU": (DRUM_CASE_SOLVER, {}, 1),
     # the drum case's own 60 s (issue 15's target), its h/d at 60 s against the defaults' at one revolution
     "the drum case's 60 s": (DRUM_CASE_SOLVER + ["time.end_time=60"], {}, 1),
+    "trust-region Newton": (["solver.petsc_options.snes_type=newtontr"], {}, 1),
+    "equal-order flow, dt_max 0.1 s, trust-region Newton": (["solver.flow_element=equal_order", "time.dt_max=0.1",
+                                                             "solver.petsc_options.snes_type=newtontr"], {}, 1),
     "equal-order flow, error control 1e-2": (["solver.flow_element=equal_order", "time.error_tolerance=1e-2",
                                               "time.dt_max=1.0"], {}, 1),
 }
