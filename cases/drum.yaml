@@ -23,8 +23,8 @@ physics:
 operation:
   rotation_speed: 0.3    # thesis table 3.2
 solver:                  # measured (benchmarks/speed.py --full, one revolution; docs/calibration.md#the-drum-cases-solver):
-  flow_element: equal_order   # 91 s of CPU against Taylor-Hood's 318 s with the two below, h/d +0.65 d, angle -1.06 deg
-  reuse_factorisation: true   # Newton-Krylov on the last LU: 3192 LUs for 8574 Newton iterations over 60 s
+  flow_element: equal_order   # with the two below 94 s of CPU against Taylor-Hood's 318 s, h/d +0.65 d, angle -1.06 deg
+  reuse_factorisation: true   # Newton-Krylov on the step's LU: 1766 LUs for 2851 Newton iterations (103 s without)
   petsc_options:
     snes_linesearch_type: basic   # the full Newton step: one residual per iteration instead of l2's three
 time:

@@ -169,11 +169,14 @@ def test_tumbler_report_compares_a_profile_data_file(tmp_path):
 def test_a_runaway_is_rejected_by_its_acceleration_and_the_checkpoint_is_before_it(tmp_path):
     """solver.max_acceleration: a converged step whose largest speed rises faster is rejected; at a fixed
     dt the run stops at once, its checkpoint the last state below the bound. The first step from rest is
-    exempt (a start may jump to an imposed speed): the coarse drum's first step rises at ~0.4 m/s^2 (its
-    second at ~0.07), so with a bound of 0.05 m/s^2 the first step is kept and the second refused."""
+    exempt (a start may jump to an imposed speed): the coarse drum's first step on Taylor-Hood rises at
+    ~0.4 m/s^2 (its second at ~0.07), so with a bound of 0.05 m/s^2 the first step is kept and the second
+    refused. (On the drum case's equal-order element the first step rises at 0.55 m/s^2 and the next three
+    slow down: no second step to refuse.)"""
     out = tmp_path / "runaway"
     proc = run_cli(["run", CASES / "drum.yaml", "--out", out, "--set", "time.end_time=0.1",
-                    "--set", "solver.max_acceleration=0.05"] + COARSE_DRUM, cwd=tmp_path, check=False)
+                    "--set", "solver.max_acceleration=0.05", "--set", "solver.flow_element=taylor_hood"]
+                   + COARSE_DRUM, cwd=tmp_path, check=False)
     assert proc.returncode == 3, proc.stdout + proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert "max_acceleration" in summary["message"] and "dt_min" in summary["message"], summary["message"]
