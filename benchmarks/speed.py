@@ -207,12 +207,17 @@ def samples_error(folder, reference):
 
 
 def revolution_error(folder, reference):
-    """One revolution of the drum: the mid-chord flowing depth h/d and the angle against the reference's."""
-    def averages(f):
-        return json.loads((f / "report.json").read_text())["averages"]
-    a, b = averages(folder), averages(reference)
-    return {"h_over_d_mid": a["h_over_d_0.5L"], "h_over_d_mid_change": a["h_over_d_0.5L"] - b["h_over_d_0.5L"],
-            "angle_deg": a["angle_deg"], "angle_change_deg": a["angle_deg"] - b["angle_deg"]}
+    """One revolution of the drum: the mid-chord flowing depth h/d and the angle against the reference's (their
+    averages over the report's window; a run averaged over another window, the 60 s run's last two
+    revolutions, has no change against it)."""
+    def report(f):
+        return json.loads((f / "report.json").read_text())
+    ra, rb = report(folder), report(reference)
+    a, b = ra["averages"], rb["averages"]
+    same = np.allclose(ra["average_window"], rb["average_window"])
+    return {"h_over_d_mid": a["h_over_d_0.5L"],
+            "h_over_d_mid_change": a["h_over_d_0.5L"] - b["h_over_d_0.5L"] if same else None,
+            "angle_deg": a["angle_deg"], "angle_change_deg": a["angle_deg"] - b["angle_deg"] if same else None}
 
 
 @functools.lru_cache(maxsize=None)

@@ -119,11 +119,28 @@ def rotation_matrix(angle: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+_TRIANGULATION = {}           # the last mesh's triangulation, whose point locator costs 3 ms to build
+
+
+def triangulation(x: np.ndarray, cells: np.ndarray):
+    """matplotlib's Triangulation of the mesh, reused while the same vertices and cells come again (a
+    report interpolates several fields on each frame's mesh: its point locator is built once a frame)."""
+    import matplotlib.tri as mtri
+
+    last = _TRIANGULATION.get("last")
+    if last is not None and last[0].shape == x.shape and last[1].shape == cells.shape \
+            and np.array_equal(last[0], x) and np.array_equal(last[1], cells):
+        return last[2]
+    tri = mtri.Triangulation(x[:, 0], x[:, 1], cells)
+    _TRIANGULATION["last"] = (x.copy(), cells.copy(), tri)
+    return tri
+
+
 def interpolator(x: np.ndarray, cells: np.ndarray, values: np.ndarray):
     """Linear interpolation of a P1 field at arbitrary points (NaN outside the mesh)."""
     import matplotlib.tri as mtri
 
-    tri = mtri.Triangulation(x[:, 0], x[:, 1], cells)
+    tri = triangulation(x, cells)
     if values.ndim == 1:
         f = mtri.LinearTriInterpolator(tri, values)
         return lambda p: np.ma.filled(f(p[:, 0], p[:, 1]), np.nan)
