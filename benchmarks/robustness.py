@@ -6,10 +6,14 @@ on the case's own mesh, and tabulates how the solver fared: status, steps, rejec
 iterations per step, wall time. Writes results/robustness.{csv,json}; run folders in results/robustness/.
 
     .venv/bin/python benchmarks/robustness.py [--laws mu_I nonlocal_fluidity] [--cases drum silo_mass]
-        [--window 1.0 | --full] [--element equal_order] [--collect]
+        [--window 1.0 | --full] [--element equal_order] [--drum-solver case] [--collect]
 
 --element equal_order runs the windows with solver.flow_element: equal_order instead (results/
 robustness_equal_order.{csv,json}, run folders results/robustness/<case>_<law>_equal_order).
+
+--drum-solver case runs the drum on cases/drum.yaml's own solver (the equal-order element, the full Newton
+step, Newton-Krylov on the step's LU) instead of the one before it, which the other tables were made with
+(results/robustness_drum_case_solver.{csv,json}, run folders <case>_<law>_drum_case_solver).
 
 --full runs each case to its own end (time.end_time, or until its discharge ends) instead of a window:
 results/robustness_full.{csv,json}, run folders results/robustness/<case>_<law>_full.
@@ -46,11 +50,17 @@ def main():
     ap.add_argument("--full", action="store_true", help="each case to its own end, not a window")
     ap.add_argument("--collect", action="store_true", help="read the run folders, run nothing")
     ap.add_argument("--element", choices=["equal_order"], help="the flow's element, windows only (default: the case's)")
+    ap.add_argument("--drum-solver", choices=["before", "case"], default="before",
+                    help="the drum's solver: the one before cases/drum.yaml's (default: its tables were made with "
+                         "it, _results.DRUM_SOLVER_BEFORE) or the case's own (results/robustness_drum_case_solver)")
     a = ap.parse_args()
     if a.element and a.full:
         ap.error("--element: windows only")
     window = None if a.full else a.window
     suffix = "_full" if a.full else (f"_{a.element}" if a.element else "")
+    if a.drum_solver == "case":
+        suffix += "_drum_case_solver"
+    pin = DRUM_SOLVER_BEFORE if a.drum_solver == "before" else []
     rows = []
     for name in a.cases:
         for law in a.laws:
@@ -59,7 +69,7 @@ def main():
                 # the whole runs (60 s tumblers) were made before the relief was lagged and before the walls'
                 # penalty on eta_g: pinned
                 end = [RELIEF_FROM_NEW_PHI, WALL_PENALTY_ON_MIXTURE] if a.full else [f"time.end_time={window}"]
-                sets = [f"physics.rheology.law={law}"] + end + (DRUM_SOLVER_BEFORE if name == "drum" else [])
+                sets = [f"physics.rheology.law={law}"] + end + (pin if name == "drum" else [])
                 if a.element:
                     sets.append(f"solver.flow_element={a.element}")
                 run_granflow(ROOT / "cases" / f"{name}.yaml", folder, sets, quiet=False, silent=True)
@@ -73,6 +83,7 @@ def main():
                          "cells": s["cells"], "steps": s["steps"], "rejected_steps": s["rejected_steps"],
                          "newton_per_step": s["newton_iterations_per_step"]["mean"],
                          "newton_max": s["newton_iterations_per_step"]["max"], "wall_time": s["wall_time"],
+                         "cpu_time": s.get("cpu_time"),
                          "message": s.get("message", "")})
             write_table("robustness" + suffix, rows, {"window_s": window})
 
