@@ -154,3 +154,22 @@ def test_results_json_has_no_bare_nan():
     text = dumps({"h": float("nan"), "rows": [1.0, np.float64("inf"), {"x": np.float32(2.5)}], "s": "nan"})
     assert json.loads(text) == {"h": None, "rows": [1.0, None, {"x": 2.5}], "s": "nan"}
     assert "NaN" not in text and "Infinity" not in text
+
+
+def test_interpolation_follows_the_mesh_it_is_given():
+    """The interpolator reuses the last mesh's triangulation (a report interpolates several fields per frame);
+    a linear field is interpolated exactly on each of two meshes in turn, so the reuse never serves the
+    other mesh's triangles, nor one whose vertices moved (a rotated frame)."""
+    from granflow.postprocess.fields import interpolator
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    cells = np.array([[0, 1, 2], [0, 2, 3]])
+    rotated = square @ rotation_matrix(0.3).T
+    shifted = square + np.array([2.0, 0.0])
+    field = lambda x: 1.0 + 2.0 * x[:, 0] - 3.0 * x[:, 1]
+    for x in (square, rotated, square, shifted, rotated):
+        inside = x[cells].mean(axis=1)              # the cells' centroids, inside that mesh only
+        values = interpolator(x, cells, field(x))(inside)
+        assert np.allclose(values, field(inside), atol=1e-12)
+    # the last mesh is the rotated one: the shifted square's centroids lie outside it
+    assert np.all(np.isnan(interpolator(rotated, cells, field(rotated))(shifted[cells].mean(axis=1))))
