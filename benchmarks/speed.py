@@ -14,12 +14,13 @@ Writes results/speed.{csv,json,png}; run folders in results/speed/.
 `--full` runs whole runs instead, for the levers given (FULL_LEVERS by default): the funnel silo's
 discharge to its end, each lever's 18 outlet samples against the defaults' (NRMSE of the normalised fines
 fraction, the answer held to 0.5 %) and the balances; one revolution of the drum, its mid-chord h/d and
-angle against the defaults' (h held to 1 d); `--scenes dem_silo`: the flat-bottomed DEM silo's discharge
+angle against the defaults' (h held to 1 d); `--scenes sdc adc`: the double cones' whole 60 s, their h/d and
+angle over the last two revolutions against the defaults'; `--scenes dem_silo`: the flat-bottomed DEM silo's discharge
 (cases/dem_silo_flat.yaml, 12 s, against LIGGGHTS's 1611 s), its equal-mass samples against the defaults'
 and the rate and corner speed of benchmarks/dem_validation.py: results/speed_full.{csv,json}.
 
     .venv/bin/python benchmarks/speed.py [--scenes silo drum] [--levers ...] [--against COMMIT] [--scaling] [--collect]
-    .venv/bin/python benchmarks/speed.py --full [--scenes silo drum dem_silo] [--levers ...] [--collect]
+    .venv/bin/python benchmarks/speed.py --full [--scenes silo drum dem_silo sdc adc] [--levers ...] [--collect]
     .venv/bin/python benchmarks/speed.py --profile [--scenes silo drum]     # results/speed_profile.csv
     .venv/bin/python benchmarks/speed.py --readme README.md                 # the README's cost table
 """
@@ -36,7 +37,8 @@ import dem_validation
 from _results import DRUM_SOLVER_BEFORE, OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
-         "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml"}          # dem_silo: --full only
+         "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml",          # dem_silo, sdc, adc: --full only
+         "sdc": ROOT / "cases" / "sdc.yaml", "adc": ROOT / "cases" / "adc.yaml"}
 # Every run of a scene starts from these overrides, a lever's own after them: the drum's rows were measured
 # on the drum case's solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
 # "defaults"; the case's solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
@@ -102,7 +104,9 @@ FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterati
                         "frame lab", "frame lab, dt_max 0.25 s", "equal-order flow, no line search",
                         "equal-order flow, no line search, Newton-Krylov on the last LU"],
                "dem_silo": ["defaults", "dt_max 0.01 s", "dt_max 0.02 s", "dt_max 0.05 s", "error control 1e-2",
-                            "error control 3e-3", "mpirun -n 2"]}
+                            "error control 3e-3", "mpirun -n 2"],
+               "sdc": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"],
+               "adc": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
 CHECKOUTS = {}             # lever -> the checkout whose granflow runs it (--against); the others: ROOT
@@ -244,8 +248,10 @@ def dem_silo_error(folder, reference):
 
 # the whole run of each scene: the silo's discharge to its end, one revolution of the drum (0.3 rad/s), the
 # DEM silo's discharge (to its end_time, 12 s)
-FULL_WINDOWS = {"silo": None, "drum": 21.0, "dem_silo": None}          # 2 pi/0.3 = 20.9 s
-FULL_ERRORS = {"silo": samples_error, "drum": revolution_error, "dem_silo": dem_silo_error}
+FULL_WINDOWS = {"silo": None, "drum": 21.0, "dem_silo": None,          # 2 pi/0.3 = 20.9 s
+                "sdc": None, "adc": None}                             # the double cones' whole 60 s
+FULL_ERRORS = {"silo": samples_error, "drum": revolution_error, "dem_silo": dem_silo_error,
+               "sdc": revolution_error, "adc": revolution_error}
 
 
 def full_runs(scene, levers, collect):
@@ -377,8 +383,8 @@ def main():
     ap.add_argument("--profile", action="store_true", help="only profile each scene's window (cProfile)")
     ap.add_argument("--readme", help="only rewrite this README's cost table from the results")
     a = ap.parse_args()
-    if not a.full and "dem_silo" in a.scenes:
-        ap.error("--scenes dem_silo: whole runs only (--full)")
+    if not a.full and {"dem_silo", "sdc", "adc"} & set(a.scenes):
+        ap.error("--scenes dem_silo, sdc, adc: whole runs only (--full)")
     if a.readme:
         readme_table(a.readme)
         return
