@@ -24,12 +24,12 @@ RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 # they regenerate their tables (re-run with it: speed, dem_validation, silo_discharge, segregation_coupling,
 # drum_revolution, regularisation, tumbler_comparison's part 1, robustness's windows).
 WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
-# cases/drum.yaml's solver before it took the equal-order flow element, no line search and Newton-Krylov on the
-# last LU (issue 15; docs/calibration.md#the-drum-cases-solver): Taylor-Hood, the l2 line search, an LU every
-# Newton iteration. The benchmarks not re-run since pin it so that they regenerate their tables (re-run with
-# the new solver: speed.py's drum levers "equal-order flow, no line search, Newton-Krylov on the last LU" and
-# "the drum case's 60 s").
-DRUM_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
+# cases/drum.yaml's and sdc.yaml's solver before they took the equal-order flow element, no line search and
+# Newton-Krylov on the step's LU (issue 15; docs/calibration.md#the-drum-cases-solver): Taylor-Hood, the l2 line
+# search, an LU every Newton iteration (adc.yaml's still). The benchmarks not re-run since pin it so that they
+# regenerate their tables (re-run with the new solver: speed.py's levers "equal-order flow, no line search,
+# Newton-Krylov on the last LU" and "the drum case's 60 s", robustness.py --drum-solver case).
+TUMBLER_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
                       "solver.reuse_factorisation=false"]
 
 

@@ -14,7 +14,7 @@ import argparse
 import json
 import math
 
-from _results import DRUM_SOLVER_BEFORE, OUT, ROOT, plot_series, run_granflow, write_table
+from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, plot_series, run_granflow, write_table
 
 
 
@@ -45,7 +45,7 @@ def main():
     args = ap.parse_args()
     suffix = "_eo" if args.element else ""
     # pinned to the drum case's solver before (Taylor-Hood, l2, an LU per iteration), which made these tables
-    extra = DRUM_SOLVER_BEFORE + args.extra + ([f"solver.flow_element={args.element}"] if args.element else [])
+    extra = TUMBLER_SOLVER_BEFORE + args.extra + ([f"solver.flow_element={args.element}"] if args.element else [])
     if not args.table_only:
         for speed in args.speeds:
             for size in args.sizes:

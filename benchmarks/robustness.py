@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 from typing import Optional
 
-from _results import DRUM_SOLVER_BEFORE, OUT, RELIEF_FROM_NEW_PHI, ROOT, WALL_PENALTY_ON_MIXTURE, run_granflow, write_table
+from _results import OUT, RELIEF_FROM_NEW_PHI, ROOT, TUMBLER_SOLVER_BEFORE, WALL_PENALTY_ON_MIXTURE, run_granflow, write_table
 
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.yaml"))
 
@@ -51,8 +51,9 @@ def main():
     ap.add_argument("--collect", action="store_true", help="read the run folders, run nothing")
     ap.add_argument("--element", choices=["equal_order"], help="the flow's element, windows only (default: the case's)")
     ap.add_argument("--drum-solver", choices=["before", "case"], default="before",
-                    help="the drum's solver: the one before cases/drum.yaml's (default: its tables were made with "
-                         "it, _results.DRUM_SOLVER_BEFORE) or the case's own (results/robustness_drum_case_solver)")
+                    help="the drum's and sdc's solver: the one before their cases' (default: the tables were made "
+                         "with it, _results.TUMBLER_SOLVER_BEFORE) or the cases' own "
+                         "(results/robustness_drum_case_solver)")
     a = ap.parse_args()
     if a.element and a.full:
         ap.error("--element: windows only")
@@ -60,7 +61,7 @@ def main():
     suffix = "_full" if a.full else (f"_{a.element}" if a.element else "")
     if a.drum_solver == "case":
         suffix += "_drum_case_solver"
-    pin = DRUM_SOLVER_BEFORE if a.drum_solver == "before" else []
+    pin = TUMBLER_SOLVER_BEFORE if a.drum_solver == "before" else []
     rows = []
     for name in a.cases:
         for law in a.laws:
@@ -69,7 +70,7 @@ def main():
                 # the whole runs (60 s tumblers) were made before the relief was lagged and before the walls'
                 # penalty on eta_g: pinned
                 end = [RELIEF_FROM_NEW_PHI, WALL_PENALTY_ON_MIXTURE] if a.full else [f"time.end_time={window}"]
-                sets = [f"physics.rheology.law={law}"] + end + (pin if name == "drum" else [])
+                sets = [f"physics.rheology.law={law}"] + end + (pin if name in ("drum", "sdc") else [])
                 if a.element:
                     sets.append(f"solver.flow_element={a.element}")
                 run_granflow(ROOT / "cases" / f"{name}.yaml", folder, sets, quiet=False, silent=True)

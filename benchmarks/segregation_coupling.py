@@ -17,7 +17,7 @@ import json
 import math
 
 import numpy as np
-from _results import DRUM_SOLVER_BEFORE, OUT, ROOT, write_table
+from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, write_table
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
@@ -26,7 +26,7 @@ from granflow.sweep import plan, run_members
 
 DRUM = [f"time.end_time={2 * math.pi / 0.3}", "scene.mesh.size=0.01", "physics.segregation=true",
         "material.fine_diameter=0.45e-3", "material.coarse_diameter=0.9e-3",
-        "physics.segregation_params.omega0=0.2", "output.interval=1.0"] + DRUM_SOLVER_BEFORE
+        "physics.segregation_params.omega0=0.2", "output.interval=1.0"] + TUMBLER_SOLVER_BEFORE
 
 
 def main():

@@ -34,15 +34,15 @@ from pathlib import Path
 import numpy as np
 
 import dem_validation
-from _results import DRUM_SOLVER_BEFORE, OUT, ROOT, plot_series, read_csv, run_granflow, write_table
+from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, plot_series, read_csv, run_granflow, write_table
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
          "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml",          # dem_silo, sdc, adc: --full only
          "sdc": ROOT / "cases" / "sdc.yaml", "adc": ROOT / "cases" / "adc.yaml"}
-# Every run of a scene starts from these overrides, a lever's own after them: the drum's rows were measured
-# on the drum case's solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
-# "defaults"; the case's solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
-SCENE_PINS = {"drum": DRUM_SOLVER_BEFORE}
+# Every run of a scene starts from these overrides, a lever's own after them: the drum's and the sdc's rows were
+# measured on their cases' solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
+# "defaults"; the cases' solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
+SCENE_PINS = {"drum": TUMBLER_SOLVER_BEFORE, "sdc": TUMBLER_SOLVER_BEFORE}
 DRUM_CASE_SOLVER = ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
                     "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
 # lever name -> (case overrides, environment, MPI ranks)
@@ -211,14 +211,16 @@ def samples_error(folder, reference):
 
 
 def revolution_error(folder, reference):
-    """One revolution of the drum: the mid-chord flowing depth h/d and the angle against the reference's (their
-    averages over the report's window; a run averaged over another window, the 60 s run's last two
-    revolutions, has no change against it)."""
+    """One revolution of the drum (or a double cone's 60 s): the mid-chord flowing depth h/d and the angle
+    against the reference's (their averages over the report's window; a run averaged over another window,
+    the drum's 60 s run's last two revolutions against its one, has no change against it)."""
     def report(f):
         return json.loads((f / "report.json").read_text())
     ra, rb = report(folder), report(reference)
     a, b = ra["averages"], rb["averages"]
-    same = np.allclose(ra["average_window"], rb["average_window"])
+    # the same window up to where its first output fell (a few hundredths of a second)
+    wa, wb = np.array(ra["average_window"]), np.array(rb["average_window"])
+    same = bool(np.all(np.abs(wa - wb) <= 0.05 * (wb[1] - wb[0])))
     return {"h_over_d_mid": a["h_over_d_0.5L"],
             "h_over_d_mid_change": a["h_over_d_0.5L"] - b["h_over_d_0.5L"] if same else None,
             "angle_deg": a["angle_deg"], "angle_change_deg": a["angle_deg"] - b["angle_deg"] if same else None}
@@ -335,6 +337,9 @@ def readme_table(readme):
                                    "(the drum case's solver before)",
              ("drum", "frame lab"): "that Taylor-Hood drum with `operation.frame: lab` (its h/d differs: "
                                     "docs/validation.md#speed)",
+             ("sdc", "equal-order flow, no line search, Newton-Krylov on the last LU"): "`cases/sdc.yaml`, its whole 60 s",
+             ("sdc", "defaults"): "the same double cone on Taylor-Hood, l2 and an LU per iteration (its solver before)",
+             ("adc", "defaults"): "`cases/adc.yaml`, its whole 60 s",
              ("dem_silo", "defaults"): "`cases/dem_silo_flat.yaml`, the DEM silo's whole discharge (12 s; LIGGGHTS: 1611 s)",
              ("silo", "equal-order flow"): "the funnel silo with `solver.flow_element: equal_order`",
              ("drum", "equal-order flow"): "the drum on the equal-order element with the l2 line search and an LU "

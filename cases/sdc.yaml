@@ -18,5 +18,12 @@ physics:
     theta_inertia: 0.1   # T1c, calibrated on the drum: thesis table 3.3's mid-chord h/d and M_p (docs/model.md)
 operation:
   rotation_speed: 0.3        # thesis table 3.2
+solver:                      # cases/drum.yaml's solver; measured (benchmarks/speed.py --full --scenes sdc, the 60 s;
+                             # docs/calibration.md#the-drum-cases-solver): 95 s of CPU against Taylor-Hood's 370 s,
+                             # h/d +0.49 d, angle -0.29 deg (the adc's moved 5.6 d: it stays on Taylor-Hood)
+  flow_element: equal_order
+  reuse_factorisation: true
+  petsc_options:
+    snes_linesearch_type: basic
 time:
   end_time: 60.0             # thesis 3.2

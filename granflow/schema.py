@@ -522,7 +522,7 @@ SOLVER: Dict[str, Any] = {
                       "equal_order (P1 velocity and pressure, stabilised by the pressure gradient's part off its P1 "
                       "projection, M1s: fewer dofs and a sparser LU, at a first-order error in the velocity's gradient; "
                       "its start-ups failed with a fill stage and with mu_I's funnel silo, and the funnel silo on a "
-                      "1.33x finer mesh at 26.7 s; cases/drum.yaml uses it)",
+                      "1.33x finer mesh at 26.7 s; cases/drum.yaml and sdc.yaml use it)",
                       choices=("taylor_hood", "equal_order"),
                       source="benchmarks/speed.py --full: the drum's revolution 2.5x cheaper at h/d +0.7 d, the funnel "
                              "silo's discharge 2.5x cheaper at its samples 1.7 % off (docs/calibration.md#solver-flow-element)"),
