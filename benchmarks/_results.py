@@ -31,6 +31,7 @@ WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 # Newton-Krylov on the last LU" and "the drum case's 60 s", robustness.py --drum-solver case).
 TUMBLER_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
                       "solver.reuse_factorisation=false"]
+TUMBLER_SOLVER_CASES = ("drum", "sdc")        # the cases whose own solver changed (the pin matters for them)
 
 
 def run_granflow(case, folder, sets=(), *, quiet=True, silent=False, ranks=1, env=None, wait=True, profile=None,

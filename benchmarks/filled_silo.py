@@ -19,7 +19,7 @@ from pathlib import Path
 
 from _results import OUT, ROOT, WALL_PENALTY_ON_MIXTURE, plot_series, run_granflow, write_table
 
-from granflow.postprocess.silo import nrmse, samples_of
+from granflow.postprocess.silo import samples_nrmse, samples_of
 
 CASE = ROOT / "cases" / "silo_funnel.yaml"
 
@@ -77,10 +77,7 @@ def main():
         rows.append(row)
     hom, fil = samples["homogeneous"], samples["filled"]
     if hom and fil:
-        rows[1]["nrmse_against_homogeneous"] = nrmse([r["fraction_discharged"] for r in hom],
-                                                     [r["normalized_fines_fraction"] for r in hom],
-                                                     [r["fraction_discharged"] for r in fil],
-                                                     [r["normalized_fines_fraction"] for r in fil])
+        rows[1]["nrmse_against_homogeneous"] = samples_nrmse(hom, fil)
     write_table(a.name, rows, extra={"case": str(case.relative_to(ROOT)), "fill_rate": a.fill_rate,
                                             "fill_width": a.fill_width, "rest_time": a.rest, "sets": a.extra})
     if curves:

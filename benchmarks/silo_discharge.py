@@ -16,7 +16,7 @@ import json
 
 from _results import OUT, ROOT, plot_series, write_table
 
-from granflow.postprocess.silo import nrmse, samples_of
+from granflow.postprocess.silo import samples_nrmse, samples_of
 from granflow.sweep import plan, run_members
 
 CASES = ("silo_funnel", "silo_mass")
@@ -43,8 +43,7 @@ def curve_error(member, reference):
     a, b = samples_of(member.folder), samples_of(reference.folder)
     if member is reference or not a or not b:
         return None
-    return nrmse([r["fraction_discharged"] for r in a], [r["normalized_fines_fraction"] for r in a],
-                 [r["fraction_discharged"] for r in b], [r["normalized_fines_fraction"] for r in b])
+    return samples_nrmse(a, b)
 
 
 def main():

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 import dem_validation
-from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, plot_series, read_csv, run_granflow, write_table
+from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, TUMBLER_SOLVER_CASES, plot_series, read_csv, run_granflow, write_table
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
          "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml",          # dem_silo, sdc, adc: --full only
@@ -42,7 +42,7 @@ CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "
 # Every run of a scene starts from these overrides, a lever's own after them: the drum's and the sdc's rows were
 # measured on their cases' solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
 # "defaults"; the cases' solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
-SCENE_PINS = {"drum": TUMBLER_SOLVER_BEFORE, "sdc": TUMBLER_SOLVER_BEFORE}
+SCENE_PINS = {scene: TUMBLER_SOLVER_BEFORE for scene in TUMBLER_SOLVER_CASES}
 DRUM_CASE_SOLVER = ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
                     "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
 # lever name -> (case overrides, environment, MPI ranks)
@@ -202,11 +202,8 @@ def samples_error(folder, reference):
     if folder != reference:
         out["samples_nrmse"] = float(np.sqrt(np.mean((np.array(a[:n]) - np.array(b[:n])) ** 2)) / np.mean(b[:n]))
     if (FINER_SILO / "samples.csv").is_file():       # silo_discharge.py's run on the 1.33x finer mesh
-        from granflow.postprocess.silo import nrmse, samples_of
-        mine, finer = samples_of(folder), samples_of(FINER_SILO)
-        out["samples_nrmse_to_finer_mesh"] = nrmse(
-            [r["fraction_discharged"] for r in mine], [r["normalized_fines_fraction"] for r in mine],
-            [r["fraction_discharged"] for r in finer], [r["normalized_fines_fraction"] for r in finer])
+        from granflow.postprocess.silo import samples_nrmse, samples_of
+        out["samples_nrmse_to_finer_mesh"] = samples_nrmse(samples_of(folder), samples_of(FINER_SILO))
     return out
 
 

@@ -286,7 +286,6 @@ class NonlinearSolver:
         every retry (at any dt) then failed at once with DIVERGED_LINEAR_SOLVE after 0 iterations."""
         self.snes.getKSP().getPC().reset()
         self.snes.getKSP().setFromOptions()
-        self._refactor = True
 
     def residual_hotspot(self) -> Dict[str, object]:
         """Field and position of the largest residual entry at the current state (for failure messages)."""

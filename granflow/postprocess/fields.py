@@ -128,8 +128,7 @@ def triangulation(x: np.ndarray, cells: np.ndarray):
     import matplotlib.tri as mtri
 
     last = _TRIANGULATION.get("last")
-    if last is not None and last[0].shape == x.shape and last[1].shape == cells.shape \
-            and np.array_equal(last[0], x) and np.array_equal(last[1], cells):
+    if last is not None and np.array_equal(last[0], x) and np.array_equal(last[1], cells):
         return last[2]
     tri = mtri.Triangulation(x[:, 0], x[:, 1], cells)
     _TRIANGULATION["last"] = (x.copy(), cells.copy(), tri)

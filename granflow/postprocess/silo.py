@@ -40,6 +40,13 @@ def nrmse(model_x: Sequence[float], model_y: Sequence[float], data_x: Sequence[f
     return float(np.sqrt(np.mean((pred - y) ** 2)) / np.mean(y))
 
 
+def samples_nrmse(samples: Sequence[Dict[str, object]], reference: Sequence[Dict[str, object]]) -> float:
+    """NRMSE of one run's samples' curve (normalised fines fraction against fraction discharged) against
+    another run's samples, taken as the measured points."""
+    return nrmse([s["fraction_discharged"] for s in samples], [s["normalized_fines_fraction"] for s in samples],
+                 [s["fraction_discharged"] for s in reference], [s["normalized_fines_fraction"] for s in reference])
+
+
 def score(samples: Sequence[Dict[str, object]], data_x: Sequence[float], data_y: Sequence[float]):
     """A run's samples against measured points: (x, y of the samples, points used, NRMSE over them)."""
     x = [s["fraction_discharged"] for s in samples]
