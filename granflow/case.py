@@ -479,6 +479,11 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
             fail(f"solver.petsc_options.{key}", "not an option of the solver's PETSc objects: names start with "
                  + ", ".join(schema.PETSC_OPTION_PREFIXES) + " (without the leading '-'); PETSc would ignore "
                  "it silently")
+    if case.solver.petsc_options:
+        from .petsc_options import rejected
+        for key, message in rejected(case.solver.petsc_options).items():
+            fail(f"solver.petsc_options.{key}", f"PETSc rejects the value {case.solver.petsc_options[key]!r}: "
+                 f"{message}")
     if sc.family == "gmsh":
         _check_user_geometry(case, source)
     if case.is_tumbler:

@@ -608,7 +608,9 @@ SOLVER: Dict[str, Any] = {
                           "1); at the round-off floor neither residual criterion can be met", gt=0,
                           source="measured: a silo outlet start-up stalled at dt_min with the state unchanged"),
     "petsc_options": Param("mapping", {}, "-", "PETSc options passed through (override the defaults), names "
-                           "without the leading '-' starting with snes_, ksp_, pc_, mat_, fieldsplit_ or sub_"),
+                           "without the leading '-' starting with snes_, ksp_, pc_, mat_, fieldsplit_ or sub_; the case check "
+                           "sets each on a throwaway SNES, so a value PETSc rejects is a case error (options read "
+                           "only at the factorisation, mat_mumps_*, are checked by PETSc at the first solve)"),
 }
 
 ROOT: Dict[str, Any] = {

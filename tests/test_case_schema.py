@@ -245,6 +245,20 @@ def test_petsc_options_must_name_a_solver_object():
     load_case(CASES / "drum.yaml", ["solver.petsc_options.snes_linesearch_type=bt"])
 
 
+@pytest.mark.parametrize("option, said", [("snes_type=newtonlss", "Unable to find requested SNES type newtonlss"),
+                                          ("ksp_rtol=tight", "has no numeric value"),
+                                          ("snes_monitor=true", "Unsupported viewer")])
+def test_petsc_options_values_petsc_rejects_are_case_errors(option, said):
+    """A value PETSc's objects reject when they read it is a case error naming the key and PETSc's reason,
+    raised by the case check before any meshing (a run used to build the mesh and die in a PETSc
+    traceback); the values the shipped cases use pass."""
+    with pytest.raises(CaseError, match=f"solver.petsc_options.{option.split('=')[0]}: PETSc rejects") as err:
+        load_case(CASES / "drum.yaml", [f"solver.petsc_options.{option}"])
+    assert said in str(err.value)
+    load_case(CASES / "drum.yaml", ["solver.petsc_options.snes_type=newtontr", "solver.petsc_options.ksp_rtol=1e-9",
+                                    "solver.petsc_options.snes_monitor=ascii"])
+
+
 @pytest.mark.parametrize("path", ALL_CASES, ids=lambda p: p.stem)
 def test_a_resolved_case_reads_back(tmp_path, path):
     """A run's case.yaml (every key, defaults filled in) loads to the same case: reports and resumes read it."""
