@@ -16,7 +16,7 @@ import json
 
 from _results import OUT, ROOT, plot_series, write_table
 
-from granflow.postprocess.silo import samples_nrmse, samples_of
+from granflow.postprocess.silo import outlet_air_breakthrough, samples_nrmse, samples_of
 from granflow.sweep import plan, run_members
 
 CASES = ("silo_funnel", "silo_mass")
@@ -76,7 +76,8 @@ def main():
                    "granular_balance_error": summ.get("granular_balance", {}).get("relative_error"),
                    "fines_balance_error": summ.get("fines_balance", {}).get("relative_error"),
                    "mixing_index": summ.get("mixing_index"), "nrmse_to_finest": err,
-                   "nrmse_to_smallest_dt": err_dt}
+                   "nrmse_to_smallest_dt": err_dt,
+                   **(outlet_air_breakthrough(m.folder) if summ else {})}
             rows.append(row)
             print(row, flush=True)
     write_table("silo_discharge", rows, {"reference": "finest mesh, smallest dt_max of each case"})

@@ -32,7 +32,8 @@ import re
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from granflow.postprocess.silo import outlet_air_breakthrough, samples_nrmse, samples_of
 
 import dem_validation
 from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, TUMBLER_SOLVER_CASES, plot_series, read_csv, run_granflow, write_table
@@ -220,40 +221,9 @@ def samples_error(folder, reference):
     if folder != reference:
         out["samples_nrmse"] = float(np.sqrt(np.mean((np.array(a[:n]) - np.array(b[:n])) ** 2)) / np.mean(b[:n]))
     if (FINER_SILO / "samples.csv").is_file():       # silo_discharge.py's run on the 1.33x finer mesh
-        from granflow.postprocess.silo import samples_nrmse, samples_of
         out["samples_nrmse_to_finer_mesh"] = samples_nrmse(samples_of(folder), samples_of(FINER_SILO))
-    out.update(breakthrough_cost(folder))
+    out.update(outlet_air_breakthrough(folder))
     return out
-
-
-# the outlet "draws air" once the granular outflow falls below this fraction of the imposed rate (after the ramp)
-BREAKTHROUGH_RATE_FRACTION = 0.9
-
-
-def breakthrough_cost(folder):
-    """An imposed-rate silo's cost once the air reaches its outlet for good: the time after the last step
-    (after the ramp) whose granular outflow, the granular volume's fall over the step, was at least
-    BREAKTHROUGH_RATE_FRACTION of the imposed rate (from then on the outlet draws air as well as grains;
-    an air pocket that passes earlier dips the outflow for a step or two only), the fraction of the granular
-    volume discharged then, and the steps, rejected attempts and wall time the run spent after it (all from
-    steps.csv). Empty for a free orifice, whose rate the flow sets."""
-    op = yaml.safe_load((folder / "case.yaml").read_text())["operation"]
-    if op["outlet_mode"] != "rate":
-        return {}
-    steps = read_csv(folder / "steps.csv")
-    volume0 = json.loads((folder / "summary.json").read_text())["granular_volume"]["initial"]
-    full = [i for i in range(1, len(steps)) if steps[i]["t"] > op["outlet_ramp"] and
-            steps[i - 1]["granular_volume"] - steps[i]["granular_volume"]
-            >= BREAKTHROUGH_RATE_FRACTION * op["outlet_rate"] * steps[i]["dt"]]
-    if not full or full[-1] == len(steps) - 1:
-        return {"breakthrough_s": None}
-    b = full[-1]                  # the last full-rate step: the ones after it draw air
-    after = steps[b + 1:]
-    wall = steps[-1]["wall_time"] - steps[b]["wall_time"]
-    return {"breakthrough_s": steps[b]["t"], "fraction_at_breakthrough": 1 - steps[b]["granular_volume"] / volume0,
-            "steps_after_breakthrough": len(after),
-            "rejected_after_breakthrough": int(sum(r["rejected_before"] for r in after)),
-            "wall_after_breakthrough": wall, "wall_share_after_breakthrough": wall / steps[-1]["wall_time"]}
 
 
 def revolution_error(folder, reference):

@@ -124,6 +124,42 @@ def test_the_stall_window_averages_out_a_one_step_dip():
     assert stalled_at == pytest.approx(2.0 + 1.0 - 0.01, abs=dt / 2)
 
 
+def test_outlet_air_breakthrough_is_the_last_full_rate_step(tmp_path):
+    """outlet_air_breakthrough on a written run folder: the granular volume falls at the imposed rate Q,
+    with a one-step dip at 2 s (an air pocket), and at Q/2 from 6 s on; the breakthrough is the last
+    full-rate step (t = 6 s), with the fraction discharged then (6 Q / V0), the steps after it and their
+    wall time; a free orifice has none."""
+    import yaml
+
+    from granflow.postprocess.silo import outlet_air_breakthrough
+    Q, V0, dt = 1e-5, 1e-3, 0.05
+    (tmp_path / "case.yaml").write_text(yaml.safe_dump({"operation": {"outlet_mode": "rate", "outlet_rate": Q,
+                                                                      "outlet_ramp": 0.5}}))
+    (tmp_path / "summary.json").write_text(json.dumps({"granular_volume": {"initial": V0}}))
+    rows, volume = [], V0
+    for k in range(1, 201):                       # t = 0.05 ... 10 s, 1 s of wall time per step
+        t = k * dt
+        rate = Q if t <= 6.0 + 1e-9 else Q / 2
+        if abs(t - 2.0) < dt / 2:
+            rate = 0.1 * Q
+        volume -= rate * dt
+        rows.append({"t": t, "dt": dt, "granular_volume": volume, "rejected_before": 1 if t > 8 else 0,
+                     "wall_time": float(k)})
+    with open(tmp_path / "steps.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    b = outlet_air_breakthrough(tmp_path)
+    assert b["breakthrough_s"] == pytest.approx(6.0)
+    # V0 - V at 6 s: 6 s at Q less the dip's 0.9 Q dt
+    assert b["fraction_at_breakthrough"] == pytest.approx((6.0 * Q - 0.9 * Q * dt) / V0, rel=1e-9)
+    assert b["steps_after_breakthrough"] == 80 and b["rejected_after_breakthrough"] == 40
+    assert b["wall_after_breakthrough"] == pytest.approx(80.0) and b["wall_share_after_breakthrough"] == \
+        pytest.approx(0.4)
+    (tmp_path / "case.yaml").write_text(yaml.safe_dump({"operation": {"outlet_mode": "free"}}))
+    assert outlet_air_breakthrough(tmp_path) == {}
+
+
 def test_resumed_discharge_continues_the_log(tmp_path):
     fixed = ["--set", "time.dt_initial=0.02", "--set", "time.dt_min=0.02", "--set", "time.dt_max=0.02"]
     straight = silo_run(tmp_path, "straight", 1.0, fixed)

@@ -64,6 +64,43 @@ def samples_of(run_dir: Path) -> List[Dict[str, object]]:
         return [{k: v if k == "samples_mode" else float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+# the outlet draws air once the granular outflow falls below this fraction of the imposed rate
+BREAKTHROUGH_RATE_FRACTION = 0.9
+
+
+def outlet_air_breakthrough(run_dir: Path) -> Dict[str, object]:
+    """When an imposed-rate silo's outlet draws air for good, and what the run spent after it, from the run
+    folder's steps.csv: the last step after the outlet's ramp whose granular outflow (the granular volume's
+    fall over the step) was at least BREAKTHROUGH_RATE_FRACTION of the imposed rate (an air pocket that
+    passes earlier dips the outflow for a step or two only); the fraction of the granular volume discharged
+    then; the steps, rejected attempts and wall time after it. Empty for a free orifice, whose rate the flow
+    sets; breakthrough_s None when the outflow never fell for good."""
+    import json
+
+    import yaml
+
+    run_dir = Path(run_dir)
+    op = yaml.safe_load((run_dir / "case.yaml").read_text())["operation"]
+    if op["outlet_mode"] != "rate":
+        return {}
+    with open(run_dir / "steps.csv") as f:
+        steps = [{k: float(row[k]) for k in ("t", "dt", "granular_volume", "rejected_before", "wall_time")}
+                 for row in csv.DictReader(f)]
+    volume0 = json.loads((run_dir / "summary.json").read_text())["granular_volume"]["initial"]
+    full = [i for i in range(1, len(steps)) if steps[i]["t"] > op["outlet_ramp"] and
+            steps[i - 1]["granular_volume"] - steps[i]["granular_volume"]
+            >= BREAKTHROUGH_RATE_FRACTION * op["outlet_rate"] * steps[i]["dt"]]
+    if not full or full[-1] == len(steps) - 1:
+        return {"breakthrough_s": None}
+    b = full[-1]
+    after = steps[b + 1:]
+    wall = steps[-1]["wall_time"] - steps[b]["wall_time"]
+    return {"breakthrough_s": steps[b]["t"], "fraction_at_breakthrough": 1 - steps[b]["granular_volume"] / volume0,
+            "steps_after_breakthrough": len(after),
+            "rejected_after_breakthrough": int(sum(r["rejected_before"] for r in after)),
+            "wall_after_breakthrough": wall, "wall_share_after_breakthrough": wall / steps[-1]["wall_time"]}
+
+
 def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
     """plots/outlet.png: normalized fines fraction of the samples (and of the stream) against fraction
     discharged, with measured points when a data CSV is given."""
