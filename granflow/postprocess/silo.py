@@ -3,6 +3,7 @@ measured points and the outlet plot. The samples' variance and mixing index are 
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -64,6 +65,8 @@ def samples_of(run_dir: Path) -> List[Dict[str, object]]:
         return [{k: v if k == "samples_mode" else float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+# the outlet plot's stream: its fines fraction over this many bins of the mass discharged
+STREAM_BINS = 100
 # the outlet draws air once the granular outflow falls below this fraction of the imposed rate
 BREAKTHROUGH_RATE_FRACTION = 0.9
 
@@ -75,8 +78,6 @@ def outlet_air_breakthrough(run_dir: Path) -> Dict[str, object]:
     passes earlier dips the outflow for a step or two only); the fraction of the granular volume discharged
     then; the steps, rejected attempts and wall time after it. Empty for a free orifice, whose rate the flow
     sets; breakthrough_s None when the outflow never fell for good."""
-    import json
-
     import yaml
 
     run_dir = Path(run_dir)
@@ -118,12 +119,30 @@ def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
         ax.plot([s["fraction_discharged"] for s in samples], [s["normalized_fines_fraction"] for s in samples],
                 "o-", label="samples")
     if omega0:
-        x = [float(r["fraction_discharged"]) for r in log if r["outlet_fines_fraction"] not in ("", "nan")]
-        y = [float(r["outlet_fines_fraction"]) / omega0 for r in log if r["outlet_fines_fraction"] not in ("", "nan")]
-        ax.plot(x, y, "-", lw=0.8, alpha=0.6, label="outlet stream")
+        # the stream's fines fraction over bins of 1/STREAM_BINS of the mass discharged: the ratio of the bin's
+        # fines to its grains (step by step, the ratio of the two outflows is noise where the grains trickle)
+        x = np.array([float(r["fraction_discharged"]) for r in log])
+        grains = np.array([float(r["granular_mass_rate"]) * float(r["dt"]) for r in log])
+        fines = np.array([float(r["fines_mass_rate"]) * float(r["dt"]) for r in log])
+        edges = np.linspace(0.0, x.max(), STREAM_BINS + 1) if x.size and x.max() > 0 else np.array([])
+        bins = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, max(len(edges) - 2, 0))
+        g = np.bincount(bins, grains, len(edges) - 1) if edges.size else np.array([])
+        c = np.bincount(bins, fines, len(edges) - 1) if edges.size else np.array([])
+        keep = g > 0
+        ax.plot(0.5 * (edges[:-1] + edges[1:])[keep], c[keep] / g[keep] / omega0, "-", lw=0.8, alpha=0.6,
+                label="outlet stream")
     if data is not None:
         dx, dy, source = read_measured(Path(data))
         ax.plot(dx, dy, "s", label=f"measured ({source[:40]})")
+    if (run_dir / "steps.csv").is_file() and (run_dir / "summary.json").is_file():
+        # from the air's arrival on, the imposed outlet draws air too: the samples after it come from another regime
+        b = outlet_air_breakthrough(run_dir)
+        if b.get("breakthrough_s") is not None:
+            x_b = b["fraction_at_breakthrough"]
+            if samples and samples[0].get("samples_mode") == "equal_mass":   # x: the fraction of all discharged
+                x_b /= json.loads((run_dir / "summary.json").read_text())["fraction_discharged"]
+            ax.axvline(x_b, color="0.5", ls="--", lw=0.8,
+                       label=f"the outlet draws air from t = {b['breakthrough_s']:.1f} s")
     ax.axhline(1.0, color="k", lw=0.5)
     ax.set_xlabel("fraction discharged")
     ax.set_ylabel("normalized fines fraction")
