@@ -56,6 +56,7 @@ LEVERS = {
     "dt_max 0.02 s": (["time.dt_max=0.02"], {}, 1),
     "dt_max 0.05 s": (["time.dt_max=0.05"], {}, 1),
     "target_iterations 6": (["time.target_iterations=6"], {}, 1),
+    "target_iterations 6, dt_max 0.1 s": (["time.target_iterations=6", "time.dt_max=0.1"], {}, 1),
     "quadrature degree 3": (["solver.quadrature_degree=3"], {}, 1),
     "no line search": (["solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
     "MUMPS AMD ordering": (["solver.petsc_options.mat_mumps_icntl_7=0"], {}, 1),
