@@ -32,6 +32,10 @@ WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 TUMBLER_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
                       "solver.reuse_factorisation=false"]
 TUMBLER_SOLVER_CASES = ("drum", "sdc")        # the cases whose own solver changed (the pin matters for them)
+# cases/silo_funnel.yaml before it stopped at its 18th sample (operation.stop_when_sampled, issue 15): it ran
+# on to the stall. The benchmarks not re-run since pin it (speed.py's silo rows, silo_discharge.py,
+# segregation_coupling.py), so that they regenerate their tables; speed.py's lever "stop when sampled" is the case.
+SILO_STOP_BEFORE = ["operation.stop_when_sampled=false"]
 
 
 def run_granflow(case, folder, sets=(), *, quiet=True, silent=False, ranks=1, env=None, wait=True, profile=None,

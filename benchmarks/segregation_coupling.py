@@ -17,7 +17,7 @@ import json
 import math
 
 import numpy as np
-from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, write_table
+from _results import OUT, ROOT, SILO_STOP_BEFORE, TUMBLER_SOLVER_BEFORE, write_table
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
@@ -37,7 +37,7 @@ def main():
     out = OUT / "coupling"
     vary = ["solver.coupling=monolithic,split"]
     drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM, out)
-    silo = plan([str(ROOT / "cases" / "silo_funnel.yaml")], vary, [], out)
+    silo = plan([str(ROOT / "cases" / "silo_funnel.yaml")], vary, SILO_STOP_BEFORE, out)
     if not args.collect:
         run_members(drum + silo, args.jobs)
     rows = []

@@ -14,7 +14,7 @@ Writes results/silo_discharge.{csv,json,png}.
 import argparse
 import json
 
-from _results import OUT, ROOT, plot_series, write_table
+from _results import OUT, ROOT, SILO_STOP_BEFORE, plot_series, write_table
 
 from granflow.postprocess.silo import outlet_air_breakthrough, samples_nrmse, samples_of
 from granflow.sweep import plan, run_members
@@ -30,7 +30,7 @@ def members(variants):
         base = plan([case_file], [], [], out)[0].case.scene.mesh
         for s, dt in variants:
             sets = [f"scene.mesh.size={base.size * s:.6g}", f"scene.mesh.outlet_size={base.outlet_size * s:.6g}",
-                    f"time.dt_max={dt}"]
+                    f"time.dt_max={dt}"] + SILO_STOP_BEFORE
             m = plan([case_file], [], sets, out)[0]
             m.folder = out / f"{name}__scale-{s:g}__dtmax-{dt:g}"
             m.values = {"mesh_scale": s, "dt_max": dt}

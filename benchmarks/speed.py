@@ -36,7 +36,8 @@ import numpy as np
 from granflow.postprocess.silo import outlet_air_breakthrough, samples_nrmse, samples_of
 
 import dem_validation
-from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, TUMBLER_SOLVER_CASES, plot_series, read_csv, run_granflow, write_table
+from _results import (OUT, ROOT, SILO_STOP_BEFORE, TUMBLER_SOLVER_BEFORE, TUMBLER_SOLVER_CASES, plot_series,
+                      read_csv, run_granflow, write_table)
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
          "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml",          # dem_silo, sdc, adc: --full only
@@ -44,7 +45,7 @@ CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "
 # Every run of a scene starts from these overrides, a lever's own after them: the drum's and the sdc's rows were
 # measured on their cases' solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
 # "defaults"; the cases' solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
-SCENE_PINS = {scene: TUMBLER_SOLVER_BEFORE for scene in TUMBLER_SOLVER_CASES}
+SCENE_PINS = dict({scene: TUMBLER_SOLVER_BEFORE for scene in TUMBLER_SOLVER_CASES}, silo=SILO_STOP_BEFORE)
 DRUM_CASE_SOLVER = ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
                     "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
 # lever name -> (case overrides, environment, MPI ranks)
@@ -57,6 +58,7 @@ LEVERS = {
     "dt_max 0.05 s": (["time.dt_max=0.05"], {}, 1),
     "target_iterations 6": (["time.target_iterations=6"], {}, 1),
     "target_iterations 6, dt_max 0.1 s": (["time.target_iterations=6", "time.dt_max=0.1"], {}, 1),
+    "stop when sampled": (["operation.stop_when_sampled=true"], {}, 1),     # the silo case's since (SILO_STOP_BEFORE)
     "quadrature degree 3": (["solver.quadrature_degree=3"], {}, 1),
     "no line search": (["solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
     "MUMPS AMD ordering": (["solver.petsc_options.mat_mumps_icntl_7=0"], {}, 1),

@@ -31,5 +31,7 @@ physics:
 operation:
   outlet_mode: rate
   outlet_rate: 2.2e-5           # thesis 5.2
+  stop_when_sampled: true       # the 18 samples are the case's answer (thesis 5.4.1): what flows after the
+                                # 18th is not simulated (docs/calibration.md#operation-stop-when-sampled)
 time:
-  end_time: 120.0              # assumption: longer than the discharge, which stops at 95 %
+  end_time: 120.0              # assumption: longer than the discharge, which stops at its 18th sample

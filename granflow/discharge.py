@@ -97,6 +97,11 @@ class Discharge:
             self.stop = ("completed", "stop_fraction", f"discharged {f:.3f} of the initial granular volume "
                                                        f"(operation.stop_fraction = {op.stop_fraction:g})")
             return
+        if op.stop_when_sampled and self.log.samples_complete:
+            out = self.case.output
+            self.stop = ("completed", "sampled", f"the {out.samples} samples of {out.sample_volume:g} m^3 are "
+                                                 f"complete at {f:.3f} discharged (operation.stop_when_sampled)")
+            return
         outflow = self.outflow.mean() if op.stall_window > 0 else rate
         after_ramp = t - self.t_open > op.outlet_ramp + op.stall_window
         if after_ramp and outflow is not None and outflow < op.stall_fraction * self.reference_rate:

@@ -459,6 +459,11 @@ OPERATION: Dict[str, Param] = {
     "stop_fraction": F(0.95, "-", "silos: stop at this fraction of the mass inside when the outlet opens "
                        "discharged", gt=0,
                        le=1),
+    "stop_when_sampled": B(False, "silos: stop once the output.samples fixed_volume samples are complete (they are "
+                           "those the whole discharge gives; what would flow after them is not simulated, so the "
+                           "fraction discharged and the final state are the stop's). equal_mass samples cut all "
+                           "that is discharged and a run without fines has none: they wait for the other stops",
+                           source="docs/calibration.md#operation-stop-when-sampled"),
     "stall_fraction": F(0.02, "-", "silos: stop when, after the ramp, the granular outflow falls below this "
                         "fraction of the discharge rate (the imposed outlet then draws only air)", ge=0, lt=1,
                         source="measured: the default funnel silo's outflow ends near 90 % discharged "

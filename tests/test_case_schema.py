@@ -230,7 +230,8 @@ def test_yaml_aliases_duplicates_and_binary_files_are_refused(tmp_path):
 
 @pytest.mark.parametrize("case_file,key", [("silo_funnel.yaml", "operation.rotation_speed=0.5"),
                                            ("drum.yaml", "operation.outlet_rate=1e-5"),
-                                           ("drum.yaml", "output.samples=10")])
+                                           ("drum.yaml", "output.samples=10"),
+                                           ("drum.yaml", "operation.stop_when_sampled=true")])
 def test_keys_of_the_other_scene_family_are_refused(case_file, key):
     with pytest.raises(CaseError, match="applies to") as err:
         load_case(CASES / case_file, [key])

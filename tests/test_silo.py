@@ -58,6 +58,24 @@ def test_stop_fraction_and_samples(tmp_path):
     assert {r["samples_mode"] for r in samples} == {"fixed_volume"}
 
 
+def test_stop_when_sampled_stops_at_the_last_sample_with_the_same_samples(tmp_path):
+    """operation.stop_when_sampled: with 3 samples of 5 ml the run stops on the step that completes the
+    third (the cumulative discharge passes 15 ml there and not on the step before), and its samples are
+    the first 3 of a run that goes on (the same steps up to there: equal to round-off)."""
+    sampling = ["--set", "output.sample_volume=5e-6", "--set", "output.samples=3"]
+    stopped = silo_run(tmp_path, "stopped", 5.0, sampling + ["--set", "operation.stop_when_sampled=true"])
+    s = json.loads((stopped / "summary.json").read_text())
+    assert s["status"] == "completed" and s["stop_reason"] == "sampled", s["message"]
+    mass = [float(r["cumulative_mass"]) for r in rows(stopped / "outlet.csv")]
+    assert mass[-2] < 1450.0 * 15e-6 * (1 - 1e-12) <= mass[-1] * (1 + 1e-12)
+    going_on = silo_run(tmp_path, "going_on", s["time"] + 0.5, sampling)
+    assert json.loads((going_on / "summary.json").read_text())["stop_reason"] == "end_time"
+    a, b = rows(stopped / "samples.csv"), rows(going_on / "samples.csv")
+    assert len(a) == len(b) == 3
+    for ra, rb in zip(a, b):
+        assert float(ra["fines_fraction"]) == pytest.approx(float(rb["fines_fraction"]), rel=1e-9)
+
+
 def test_equal_mass_samples_hold_all_that_was_discharged(tmp_path):
     """equal_mass: the whole discharge in `samples` equal parts whose masses and fines add up to the
     summary's discharged masses (the fines balance's discharged side)."""

@@ -76,6 +76,14 @@ class OutletLog:
         self.log.add(row)
 
     @property
+    def samples_complete(self) -> bool:
+        """All output.samples fixed_volume samples are cut (as outlet_samples.cut counts complete ones)."""
+        if self.omega0 is None or self.samples_mode != "fixed_volume":
+            return False
+        most = max(v for v, _ in self.curve)
+        return int(most / self.sample_volume * (1 + 1e-12)) >= self.max_samples
+
+    @property
     def sample_rows(self) -> List[Dict[str, object]]:
         """The samples of what has been discharged so far (none without fines)."""
         if self.omega0 is None:
