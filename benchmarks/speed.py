@@ -348,7 +348,8 @@ def readme_table(readme):
         return f"{s['cpu_time']:.0f} s", (f"{m['cpus']} cores, load average {m['load_average_start']:.1f} at the start, "
                                           f"{m['load_average_end']:.1f} at the end")
 
-    shown = {("silo", "defaults"): "`cases/silo_funnel.yaml`, the whole discharge",
+    shown = {("silo", "stop when sampled"): "`cases/silo_funnel.yaml`, to its 18th sample",
+             ("silo", "defaults"): "the same silo run on to its stall (the case before `operation.stop_when_sampled`)",
              ("drum", "equal-order flow, no line search, Newton-Krylov on the last LU"):
                  "`cases/drum.yaml`, one revolution (21 s)",
              ("drum", "the drum case's 60 s"): "`cases/drum.yaml`, its whole 60 s",
