@@ -68,7 +68,8 @@ def test_stop_when_sampled_stops_at_the_last_sample_with_the_same_samples(tmp_pa
     assert s["status"] == "completed" and s["stop_reason"] == "sampled", s["message"]
     mass = [float(r["cumulative_mass"]) for r in rows(stopped / "outlet.csv")]
     assert mass[-2] < 1450.0 * 15e-6 * (1 - 1e-12) <= mass[-1] * (1 + 1e-12)
-    going_on = silo_run(tmp_path, "going_on", s["time"] + 0.5, sampling)
+    going_on = silo_run(tmp_path, "going_on", s["time"] + 0.5,
+                        sampling + ["--set", "operation.stop_when_sampled=false"])     # the case sets it
     assert json.loads((going_on / "summary.json").read_text())["stop_reason"] == "end_time"
     a, b = rows(stopped / "samples.csv"), rows(going_on / "samples.csv")
     assert len(a) == len(b) == 3
