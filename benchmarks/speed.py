@@ -45,6 +45,7 @@ CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "
 # Every run of a scene starts from these overrides, a lever's own after them: the drum's and the sdc's rows were
 # measured on their cases' solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
 # "defaults"; the cases' solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
+# The silo's rows run on to the stall, as the case did before it stopped at its 18th sample (lever "stop when sampled").
 SCENE_PINS = dict({scene: TUMBLER_SOLVER_BEFORE for scene in TUMBLER_SOLVER_CASES}, silo=SILO_STOP_BEFORE)
 DRUM_CASE_SOLVER = ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
                     "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
