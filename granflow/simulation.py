@@ -11,7 +11,7 @@ import os
 import sys
 import time as wallclock
 from pathlib import Path
-from typing import Optional
+from typing import Dict, Optional
 
 import numpy as np
 import ufl
@@ -114,6 +114,24 @@ class Run:
             c = c[phi >= 0.9] / phi[phi >= 0.9]
         return self._global_range(c)
 
+    def worst_fines(self, in_bed: bool) -> Dict[str, object]:
+        """The vertex whose omega = c/phi in the bed (phi >= 0.9; in_bed) or whose c anywhere lies furthest
+        outside [0, 1], over ranks: the value, phi there and x (for the message of a refused step: a vertex
+        whose phi crosses 0.9 with c already out of bounds is refused at any step size)."""
+        m = self.model
+        best = {"excess": -math.inf, "value": None, "phi": None, "x": None}
+        c = m.w.x.array[m.dofs("fines")]
+        phi = m.w.x.array[m.dofs("phi")] if "phi" in m.index else np.ones_like(c)
+        where = np.flatnonzero(phi >= 0.9) if in_bed else np.arange(c.size)
+        if where.size:
+            values = c[where] / phi[where] if in_bed else c[where]
+            excess = np.maximum(-values, values - 1.0)
+            k = int(np.argmax(excess))
+            x = m.space("fines").tabulate_dof_coordinates()[where[k]]
+            best = {"excess": float(excess[k]), "value": float(values[k]), "phi": float(phi[where[k]]),
+                    "x": [float(v) for v in x[:2]]}
+        return max(self.comm.allgather(best), key=lambda r: r["excess"])
+
     def _global_range(self, a: np.ndarray):
         """(min, max) of the local values `a` over all ranks (a rank may hold none)."""
         lo = self.comm.allreduce(float(a.min()) if a.size else math.inf, op=MPI.MIN)
@@ -157,8 +175,12 @@ class Run:
             c_bound = self.case.solver.fines_volume_bound
             if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance or c_lo < -c_bound \
                     or c_hi > 1 + c_bound:
+                in_bed = lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance
+                worst = self.worst_fines(in_bed)
+                where = (f"; the worst {'omega' if in_bed else 'c'} {worst['value']:.3g} at x = {worst['x']}, "
+                         f"phi {worst['phi']:.5g}" if worst["x"] is not None else "")
                 return (f"a fines fraction outside [0, 1] (omega {lo:.3g} to {hi:.3g} in the bed, "
-                        f"c {c_lo:.3g} to {c_hi:.3g})")
+                        f"c {c_lo:.3g} to {c_hi:.3g}{where})")
         if "u" in self.model.index and "p" in self.model.index:
             speed = self.max_speed()
             if not speed <= self.speed_limit:

@@ -77,6 +77,22 @@ def test_stop_when_sampled_stops_at_the_last_sample_with_the_same_samples(tmp_pa
         assert float(ra["fines_fraction"]) == pytest.approx(float(rb["fines_fraction"]), rel=1e-9)
 
 
+def test_a_refused_fines_state_names_its_worst_vertex(tmp_path):
+    """A fines bound no state can meet (solver.fines_volume_bound 1e-9: the interface's round-off undershoots
+    of c in the air break it) fails the run at dt_min; its message names the vertex where c lies furthest
+    outside [0, 1]: its c is below the bound, and it lies in the silo, where there are no grains (c ~ 0)."""
+    import re
+    out = tmp_path / "refused"
+    proc = run_cli(["run", CASES / "silo_funnel.yaml", "--set", "time.end_time=0.5", "--set",
+                    "solver.fines_volume_bound=1e-9", "--out", out] + COARSE, cwd=tmp_path, check=False)
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    message = json.loads((out / "summary.json").read_text())["message"]
+    found = re.search(r"the worst c (\S+) at x = \[(\S+), (\S+)\], phi (\S+)\)", message)
+    assert found, message
+    c, r, z, phi = (float(v) for v in found.groups())
+    assert c < -1e-9 and 0 <= r <= 0.05 + 1e-12 and z >= 0 and phi < 0.5
+
+
 def test_equal_mass_samples_hold_all_that_was_discharged(tmp_path):
     """equal_mass: the whole discharge in `samples` equal parts whose masses and fines add up to the
     summary's discharged masses (the fines balance's discharged side)."""
