@@ -47,8 +47,13 @@ CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "
 # "defaults"; the cases' solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
 # The silo's rows run on to the stall, as the case did before it stopped at its 18th sample (lever "stop when sampled").
 SCENE_PINS = dict({scene: TUMBLER_SOLVER_BEFORE for scene in TUMBLER_SOLVER_CASES}, silo=SILO_STOP_BEFORE)
-DRUM_CASE_SOLVER = ["solver.flow_element=equal_order", "solver.petsc_options.snes_linesearch_type=basic",
-                    "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
+EQUAL_ORDER = ["solver.flow_element=equal_order"]
+DRUM_CASE_SOLVER = EQUAL_ORDER + ["solver.petsc_options.snes_linesearch_type=basic",
+                                  "solver.reuse_factorisation=true"]          # cases/drum.yaml's solver since
+# the funnel silo's mesh 0.75x the default's (silo_discharge.py's finer one, FINER_SILO below)
+SILO_MESH_075 = ["scene.mesh.size=0.003", "scene.mesh.outlet_size=0.001125"]
+AIR_1E2 = ["material.air_viscosity=0.01"]      # 10x the silo cases' conditioning value
+TRUST_REGION_DT01 = ["time.dt_max=0.1", "solver.petsc_options.snes_type=newtontr"]
 # lever name -> (case overrides, environment, MPI ranks)
 LEVERS = {
     "defaults": ([], {}, 1),
@@ -88,39 +93,27 @@ LEVERS = {
                                      "solver.petsc_options.pc_factor_mat_ordering_type=nd"], {}, 1),
     "MUMPS (the defaults) beside the other LU solvers": ([], {}, 1),     # their timing reference, same load
     # the flow's element: P1 velocity and pressure, stabilised (M1s), in place of Taylor-Hood
-    "equal-order flow": (["solver.flow_element=equal_order"], {}, 1),
-    "equal-order flow, pspg_scale 0.3": (["solver.flow_element=equal_order", "solver.pspg_scale=0.3"], {}, 1),
-    "equal-order flow, dt_max 0.1 s": (["solver.flow_element=equal_order", "time.dt_max=0.1"], {}, 1),
-    "equal-order flow, no line search": (["solver.flow_element=equal_order",
-                                          "solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
-    # the funnel silo's mesh 0.75x (silo_discharge.py's finer one), on the equal-order element
-    "equal-order flow, mesh 0.75x": (["solver.flow_element=equal_order", "scene.mesh.size=0.003",
-                                      "scene.mesh.outlet_size=0.001125"], {}, 1),
+    "equal-order flow": (EQUAL_ORDER, {}, 1),
+    "equal-order flow, pspg_scale 0.3": (EQUAL_ORDER + ["solver.pspg_scale=0.3"], {}, 1),
+    "equal-order flow, dt_max 0.1 s": (EQUAL_ORDER + ["time.dt_max=0.1"], {}, 1),
+    "equal-order flow, no line search": (EQUAL_ORDER + ["solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
+    "equal-order flow, mesh 0.75x": (EQUAL_ORDER + SILO_MESH_075, {}, 1),
     "equal-order flow, no line search, Newton-Krylov on the last LU": (DRUM_CASE_SOLVER, {}, 1),
     # the drum case's own 60 s (issue 15's target), its h/d at 60 s against the defaults' at one revolution
     "the drum case's 60 s": (DRUM_CASE_SOLVER + ["time.end_time=60"], {}, 1),
     "trust-region Newton": (["solver.petsc_options.snes_type=newtontr"], {}, 1),
-    "equal-order flow, dt_max 0.1 s, trust-region Newton": (["solver.flow_element=equal_order", "time.dt_max=0.1",
-                                                             "solver.petsc_options.snes_type=newtontr"], {}, 1),
-    "equal-order flow, error control 1e-2": (["solver.flow_element=equal_order", "time.error_tolerance=1e-2",
-                                              "time.dt_max=1.0"], {}, 1),
-    # the air's viscosity 10x the silo cases' conditioning value: does the equal-order silo then pass the air's
-    # arrival at its outlet, where it failed on the finer mesh?
-    "air viscosity 1e-2 Pa s": (["material.air_viscosity=0.01"], {}, 1),
-    "equal-order flow, air viscosity 1e-2 Pa s": (["solver.flow_element=equal_order", "material.air_viscosity=0.01"],
-                                                   {}, 1),
-    "equal-order flow, mesh 0.75x, air viscosity 1e-2 Pa s": (
-        ["solver.flow_element=equal_order", "scene.mesh.size=0.003", "scene.mesh.outlet_size=0.001125",
-         "material.air_viscosity=0.01"], {}, 1),
+    "equal-order flow, dt_max 0.1 s, trust-region Newton": (EQUAL_ORDER + TRUST_REGION_DT01, {}, 1),
+    "equal-order flow, error control 1e-2": (EQUAL_ORDER + ["time.error_tolerance=1e-2", "time.dt_max=1.0"], {}, 1),
+    # the air's viscosity raised: does the equal-order silo then pass the air's arrival at its outlet, where it
+    # failed on the finer mesh?
+    "air viscosity 1e-2 Pa s": (AIR_1E2, {}, 1),
+    "equal-order flow, air viscosity 1e-2 Pa s": (EQUAL_ORDER + AIR_1E2, {}, 1),
+    "equal-order flow, mesh 0.75x, air viscosity 1e-2 Pa s": (EQUAL_ORDER + SILO_MESH_075 + AIR_1E2, {}, 1),
     "equal-order flow, air viscosity 1e-2 Pa s, dt_max 0.1 s, trust-region Newton": (
-        ["solver.flow_element=equal_order", "material.air_viscosity=0.01", "time.dt_max=0.1",
-         "solver.petsc_options.snes_type=newtontr"], {}, 1),
+        EQUAL_ORDER + AIR_1E2 + TRUST_REGION_DT01, {}, 1),
     "equal-order flow, mesh 0.75x, air viscosity 1e-2 Pa s, dt_max 0.1 s, trust-region Newton": (
-        ["solver.flow_element=equal_order", "scene.mesh.size=0.003", "scene.mesh.outlet_size=0.001125",
-         "material.air_viscosity=0.01", "time.dt_max=0.1", "solver.petsc_options.snes_type=newtontr"], {}, 1),
-    "equal-order flow, mesh 0.75x, pspg_scale 0.3": (["solver.flow_element=equal_order", "scene.mesh.size=0.003",
-                                                      "scene.mesh.outlet_size=0.001125", "solver.pspg_scale=0.3"],
-                                                     {}, 1),
+        EQUAL_ORDER + SILO_MESH_075 + AIR_1E2 + TRUST_REGION_DT01, {}, 1),
+    "equal-order flow, mesh 0.75x, pspg_scale 0.3": (EQUAL_ORDER + SILO_MESH_075 + ["solver.pspg_scale=0.3"], {}, 1),
 }
 FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterations 15", "error control 1e-2"],
                "drum": ["defaults", "air relief from the new phi", "target_iterations 6", "error control 1e-2",

@@ -104,31 +104,31 @@ class Run:
         """Fines volume int c dV (c = phi omega, the transported fines volume fraction)."""
         return self.model.integral(self.model.ctx.fields.fines.now)
 
-    def omega_range(self):
-        """(min, max) of omega = c/phi well inside the granular material (phi >= 0.9: in the interface a
-        small undershoot of c is a large one of c/phi), over ranks."""
+    def _fines_values(self, in_bed: bool):
+        """(values, their positions in the fines field's dofs, phi there): omega = c/phi well inside the
+        granular material (in_bed: phi >= 0.9; in the interface a small undershoot of c is a large one of
+        c/phi), or c at every vertex. Without a level set phi is 1."""
         m = self.model
-        c = m.w.x.array[m.dofs("fines")]
-        if "phi" in m.index:
-            phi = m.w.x.array[m.dofs("phi")]
-            c = c[phi >= 0.9] / phi[phi >= 0.9]
-        return self._global_range(c)
-
-    def worst_fines(self, in_bed: bool) -> Dict[str, object]:
-        """The vertex whose omega = c/phi in the bed (phi >= 0.9; in_bed) or whose c anywhere lies furthest
-        outside [0, 1], over ranks: the value, phi there and x (for the message of a refused step: a vertex
-        whose phi crosses 0.9 with c already out of bounds is refused at any step size)."""
-        m = self.model
-        best = {"excess": -math.inf, "value": None, "phi": None, "x": None}
         c = m.w.x.array[m.dofs("fines")]
         phi = m.w.x.array[m.dofs("phi")] if "phi" in m.index else np.ones_like(c)
         where = np.flatnonzero(phi >= 0.9) if in_bed else np.arange(c.size)
+        return (c[where] / phi[where] if in_bed else c[where]), where, phi[where]
+
+    def omega_range(self):
+        """(min, max) of omega = c/phi in the bed (_fines_values), over ranks."""
+        return self._global_range(self._fines_values(in_bed=True)[0])
+
+    def worst_fines(self, in_bed: bool) -> Dict[str, object]:
+        """The vertex whose omega in the bed (in_bed) or whose c anywhere lies furthest outside [0, 1], over
+        ranks: the value, phi there and x (for the message of a refused step: a vertex whose phi crosses 0.9
+        with c already out of bounds is refused at any step size)."""
+        best = {"excess": -math.inf, "value": None, "phi": None, "x": None}
+        values, where, phi = self._fines_values(in_bed)
         if where.size:
-            values = c[where] / phi[where] if in_bed else c[where]
             excess = np.maximum(-values, values - 1.0)
             k = int(np.argmax(excess))
-            x = m.space("fines").tabulate_dof_coordinates()[where[k]]
-            best = {"excess": float(excess[k]), "value": float(values[k]), "phi": float(phi[where[k]]),
+            x = self.model.space("fines").tabulate_dof_coordinates()[where[k]]
+            best = {"excess": float(excess[k]), "value": float(values[k]), "phi": float(phi[k]),
                     "x": [float(v) for v in x[:2]]}
         return max(self.comm.allgather(best), key=lambda r: r["excess"])
 
@@ -173,9 +173,8 @@ class Run:
             lo, hi = self.omega_range()
             c_lo, c_hi = self.field_range("fines")
             c_bound = self.case.solver.fines_volume_bound
-            if lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance or c_lo < -c_bound \
-                    or c_hi > 1 + c_bound:
-                in_bed = lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance
+            in_bed = lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance
+            if in_bed or c_lo < -c_bound or c_hi > 1 + c_bound:
                 worst = self.worst_fines(in_bed)
                 where = (f"; the worst {'omega' if in_bed else 'c'} {worst['value']:.3g} at x = {worst['x']}, "
                          f"phi {worst['phi']:.5g}" if worst["x"] is not None else "")

@@ -44,6 +44,7 @@ class OutletLog:
         self.omega0 = omega0
         self.volume, self.fines = BoundaryVolume(), BoundaryVolume()
         self.curve: List[List[float]] = [[0.0, 0.0]]      # cumulative (volume, fines) after each step
+        self.most_discharged = 0.0                          # the curve's largest volume
         self.log = RowLog(Path(run_dir) / "outlet.csv", self.COLUMNS, rank,
                           None if resume_time is None else ("t", resume_time))
         self.samples_path = Path(run_dir) / "samples.csv"
@@ -66,6 +67,7 @@ class OutletLog:
         self.volume.add(volume_rate, dt, a0, a2)
         self.fines.add(fines_rate, dt, a0, a2)
         self.curve.append([self.discharged_volume, self.discharged_fines])
+        self.most_discharged = max(self.most_discharged, self.discharged_volume)   # cut's running maximum
         row = {"t": t, "dt": dt, "granular_volume_rate": volume_rate,
                "granular_mass_rate": self.density * volume_rate, "fines_mass_rate": self.density * fines_rate,
                "cumulative_mass": self.density * self.discharged_volume,
@@ -77,11 +79,11 @@ class OutletLog:
 
     @property
     def samples_complete(self) -> bool:
-        """All output.samples fixed_volume samples are cut (as outlet_samples.cut counts complete ones)."""
+        """All output.samples fixed_volume samples are cut (outlet_samples.cut counts them so too)."""
         if self.omega0 is None or self.samples_mode != "fixed_volume":
             return False
-        most = max(v for v, _ in self.curve)
-        return int(most / self.sample_volume * (1 + 1e-12)) >= self.max_samples
+        return outlet_samples.complete_samples(self.most_discharged, self.sample_volume,
+                                               self.max_samples) >= self.max_samples
 
     @property
     def sample_rows(self) -> List[Dict[str, object]]:
@@ -102,6 +104,7 @@ class OutletLog:
         self.volume.restore([v, dv])
         self.fines.restore([f, df])
         self.curve = [list(point) for point in state["curve"]]
+        self.most_discharged = max(point[0] for point in self.curve)
 
     def close(self) -> List[Dict[str, object]]:
         """Close outlet.csv and write samples.csv (rank 0); returns the samples (every rank)."""

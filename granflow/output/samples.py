@@ -20,6 +20,12 @@ import numpy as np
 from ..schema import SAMPLES_MODES
 
 
+def complete_samples(discharged: float, sample_volume: float, count: int) -> int:
+    """How many consecutive fixed_volume samples of sample_volume the volume discharged fills, at most count
+    (a relative 1e-12 forgives the round-off of the summed outflow)."""
+    return min(count, int(discharged / sample_volume * (1 + 1e-12)))
+
+
 def cut(cumulative_volume: Sequence[float], cumulative_fines: Sequence[float], mode: str, count: int,
         sample_volume: float, fill_volume: float, density: float,
         omega0: Optional[float]) -> List[Dict[str, object]]:
@@ -33,7 +39,7 @@ def cut(cumulative_volume: Sequence[float], cumulative_fines: Sequence[float], m
         edges = np.linspace(0.0, total, count + 1)
         basis = total
     elif mode == "fixed_volume":
-        complete = min(count, int(total / sample_volume * (1 + 1e-12)))
+        complete = complete_samples(total, sample_volume, count)
         edges = sample_volume * np.arange(complete + 1)
         basis = fill_volume
     else:

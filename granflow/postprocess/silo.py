@@ -121,13 +121,13 @@ def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
     if omega0:
         # the stream's fines fraction over bins of 1/STREAM_BINS of the mass discharged: the ratio of the bin's
         # fines to its grains (step by step, the ratio of the two outflows is noise where the grains trickle)
+        # (omega0 comes from a sample, so something was discharged)
         x = np.array([float(r["fraction_discharged"]) for r in log])
         grains = np.array([float(r["granular_mass_rate"]) * float(r["dt"]) for r in log])
         fines = np.array([float(r["fines_mass_rate"]) * float(r["dt"]) for r in log])
-        edges = np.linspace(0.0, x.max(), STREAM_BINS + 1) if x.size and x.max() > 0 else np.array([])
-        bins = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, max(len(edges) - 2, 0))
-        g = np.bincount(bins, grains, len(edges) - 1) if edges.size else np.array([])
-        c = np.bincount(bins, fines, len(edges) - 1) if edges.size else np.array([])
+        edges = np.linspace(0.0, x.max(), STREAM_BINS + 1)
+        bins = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, STREAM_BINS - 1)
+        g, c = np.bincount(bins, grains, STREAM_BINS), np.bincount(bins, fines, STREAM_BINS)
         keep = g > 0
         ax.plot(0.5 * (edges[:-1] + edges[1:])[keep], c[keep] / g[keep] / omega0, "-", lw=0.8, alpha=0.6,
                 label="outlet stream")
