@@ -392,7 +392,8 @@ SEGREGATION: Dict[str, Param] = {
 INTERFACE: Dict[str, Param] = {
     "thickness": F(None, "m", "eps_phi; null = half the bulk element size", gt=0, optional=True),
     "reinit_speed": F(None, "m/s", "gamma_r; null = the scene velocity scale (tumblers 2|omega|R, silos "
-                      "the mean discharge velocity in the cylinder)", gt=0, optional=True),
+                      "the mean discharge velocity in the cylinder; a tumbler at rest sqrt(g d), a grain's fall over its "
+                      "own size)", gt=0, optional=True),
     "normal_regularisation": F(1e-3, "-", "delta in n = grad phi / sqrt(|grad phi|^2 + (delta/eps)^2)", gt=0),
     "escape_speed": F(None, "m/s", "v_e of the air escape flux (L1e): where grains and air are mixed more "
                       "than a resolved interface explains, grains drift along g at v_e (air rises out); "

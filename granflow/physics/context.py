@@ -22,7 +22,8 @@ from .state import Fields
 class Scales:
     """Reference scales: `length`, `velocity` = sqrt(g L), `density`, `gravity` make each block's
     residual dimensionless (docs/solver-notes.md); `flow_velocity` is the scene's own speed (tumbler rim
-    2|omega|R, silo mean discharge velocity), the default reinitialisation speed of L1."""
+    2|omega|R, silo mean discharge velocity; 0 for a tumbler at rest), the default reinitialisation speed
+    of L1."""
     length: float
     velocity: float
     density: float

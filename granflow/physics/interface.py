@@ -23,16 +23,24 @@ def thickness(case) -> float:
     return case.physics.interface_params.thickness
 
 
+def fall_speed(case) -> float:
+    """sqrt(g d): a grain's fall over its own size."""
+    return (case.physics.gravity * case.material.diameter) ** 0.5
+
+
 def reinit_speed(ctx) -> float:
+    """gamma_r: the case's, or the scene's own speed (tumbler rim 2|omega|R, silo mean discharge velocity);
+    a scene without one, a tumbler at rest, takes the grains' fall speed sqrt(g d): at gamma_r -> 0 L1 keeps
+    no profile against the bed's spurious currents (a drum at rest failed at 1.3-3 s with 1e-4 and 1e-3 m/s)."""
     gamma = ctx.case.physics.interface_params.reinit_speed
-    return gamma if gamma is not None else ctx.scales.flow_velocity
+    if gamma is not None:
+        return gamma
+    return ctx.scales.flow_velocity if ctx.scales.flow_velocity > 0 else fall_speed(ctx.case)
 
 
 def escape_speed(ctx) -> float:
     v = ctx.case.physics.interface_params.escape_speed
-    if v is not None:
-        return v
-    return (ctx.case.physics.gravity * ctx.case.material.diameter) ** 0.5
+    return v if v is not None else fall_speed(ctx.case)
 
 
 def last_normal(ctx):

@@ -46,7 +46,7 @@ def scene_scales(case, outline) -> Scales:
         length = xmax - xmin if not outline.axisymmetric else 2 * xmax
         flow_velocity = mean_cylinder_velocity(case, outline)
     return Scales(length=length, velocity=math.sqrt(g * length), density=case.material.density,
-                  gravity=g, flow_velocity=max(flow_velocity, 1e-12))
+                  gravity=g, flow_velocity=flow_velocity)
 
 
 class Model:
