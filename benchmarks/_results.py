@@ -22,13 +22,14 @@ RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 # The walls' Nitsche penalty on the mixture's viscosity, the default before aca27a8 (the granular one since,
 # but for mu_I; docs/calibration.md#solver-nitsche-viscosity): the benchmarks not re-run since pin it so that
 # they regenerate their tables (re-run with it: speed, dem_validation, silo_discharge, segregation_coupling,
-# drum_revolution, regularisation, tumbler_comparison's part 1, robustness's windows).
+# drum_revolution, regularisation, tumbler_comparison, drum_frames, robustness's windows).
 WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 # cases/drum.yaml's and sdc.yaml's solver before they took the equal-order flow element, no line search and
 # Newton-Krylov on the step's LU (issue 15; docs/calibration.md#the-drum-cases-solver): Taylor-Hood, the l2 line
-# search, an LU every Newton iteration (adc.yaml's still). The benchmarks not re-run since pin it so that they
-# regenerate their tables (re-run with the new solver: speed.py's levers "equal-order flow, no line search,
-# Newton-Krylov on the last LU" and "the drum case's 60 s", robustness.py --drum-solver case).
+# search, an LU every Newton iteration (adc.yaml's still). Pinned by speed.py's drum and sdc rows (the levers'
+# reference), segregation_coupling.py's drum, robustness.py --drum-solver before and drum_revolution.py --solver
+# taylor_hood / equal_order, so that they regenerate their tables; tumbler_comparison.py, drum_frames.py,
+# regularisation.py and drum_revolution.py run the cases as they stand.
 TUMBLER_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
                       "solver.reuse_factorisation=false"]
 TUMBLER_SOLVER_CASES = ("drum", "sdc")        # the cases whose own solver changed (the pin matters for them)

@@ -16,7 +16,7 @@ import json
 import math
 from concurrent.futures import ThreadPoolExecutor
 
-from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, WALL_PENALTY_ON_MIXTURE, plot_series, read_csv, run_granflow, write_table
+from _results import OUT, ROOT, plot_series, read_csv, run_granflow, write_table
 
 from granflow.case import load_case
 
@@ -32,8 +32,7 @@ def folder_for(frame, size):
 
 def run(frame, size):
     folder = folder_for(frame, size)
-    sets = [f"operation.frame={frame}", f"scene.mesh.size={size}", f"time.end_time={REVOLUTION:.4f}",
-            WALL_PENALTY_ON_MIXTURE] + TUMBLER_SOLVER_BEFORE
+    sets = [f"operation.frame={frame}", f"scene.mesh.size={size}", f"time.end_time={REVOLUTION:.4f}"]
     run_granflow(CASE, folder, sets, silent=True)
 
 

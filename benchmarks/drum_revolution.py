@@ -5,10 +5,14 @@ cells, dofs, steps, rejected steps, Newton iterations per step (mean, max), stat
 active depth at the end against the finest mesh. Writes results/drum_revolution.{csv,json,png}.
 
     .venv/bin/python benchmarks/drum_revolution.py [--speeds 0.3 1.2] [--sizes 0.01 0.0075 0.005]
-        [--element equal_order]
+        [--solver case|taylor_hood|equal_order]
 
---element equal_order runs the flow on the equal-order element (run folders drum_w*_h*_eo, results/
-drum_revolution_equal_order.{csv,json,png}; the depth's difference is to that element's own finest mesh).
+--solver: case (the default) runs cases/drum.yaml as it stands (the equal-order element, the full Newton step,
+Newton-Krylov on the step's LU): run folders drum_w*_h*, results/drum_revolution.{csv,json,png}. taylor_hood
+pins the drum case's solver before 4781092 (_results.TUMBLER_SOLVER_BEFORE: Taylor-Hood, the l2 line search, an
+LU every Newton iteration; folders *_th, results/drum_revolution_taylor_hood.*); equal_order that solver with
+the equal-order element only (folders *_eo, results/drum_revolution_equal_order.*). Each table's depth
+difference is to its own finest mesh.
 """
 import argparse
 import json
@@ -16,6 +20,15 @@ import math
 
 from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, plot_series, run_granflow, write_table
 
+# --solver: the run folders' suffix and the settings pinned
+SOLVERS = {"case": ("", []),
+           "taylor_hood": ("_th", TUMBLER_SOLVER_BEFORE),
+           "equal_order": ("_eo", TUMBLER_SOLVER_BEFORE + ["solver.flow_element=equal_order"])}
+
+
+def folder_solver(name):
+    """The --solver a run folder drum_w<omega>_h<size>[suffix] was made with."""
+    return next((k for k, (suffix, _) in SOLVERS.items() if suffix and name.endswith(suffix)), "case")
 
 
 def run(speed, size, folder, extra):
@@ -41,11 +54,11 @@ def main():
     ap.add_argument("--sizes", type=float, nargs="+", default=[0.01, 0.0075, 0.005])
     ap.add_argument("--set", dest="extra", action="append", default=[])
     ap.add_argument("--table-only", action="store_true", help="only rebuild the table from existing runs")
-    ap.add_argument("--element", choices=["equal_order"], help="the flow's element (default: Taylor-Hood)")
+    ap.add_argument("--solver", choices=list(SOLVERS), default="case",
+                    help="the case's own solver, or the one before 4781092 on either element")
     args = ap.parse_args()
-    suffix = "_eo" if args.element else ""
-    # pinned to the drum case's solver before (Taylor-Hood, l2, an LU per iteration), which made these tables
-    extra = TUMBLER_SOLVER_BEFORE + args.extra + ([f"solver.flow_element={args.element}"] if args.element else [])
+    suffix, pins = SOLVERS[args.solver]
+    extra = pins + args.extra
     if not args.table_only:
         for speed in args.speeds:
             for size in args.sizes:
@@ -53,7 +66,7 @@ def main():
     # the table covers every run folder present, so runs from separate invocations combine
     rows = []
     for folder in sorted(OUT.glob("drum_w*_h*")):
-        if not (folder / "summary.json").is_file() or folder.name.endswith("_eo") != bool(args.element):
+        if not (folder / "summary.json").is_file() or folder_solver(folder.name) != args.solver:
             continue
         s = json.loads((folder / "summary.json").read_text())
         speed = float(folder.name.split("_")[1][1:])
@@ -80,7 +93,7 @@ def main():
             ok = r["mid_chord_active_depth"] is not None and finest["mid_chord_active_depth"] is not None
             r["depth_difference_to_finest"] = (abs(r["mid_chord_active_depth"] - finest["mid_chord_active_depth"])
                                                if ok else None)
-    name = "drum_revolution" + (f"_{args.element}" if args.element else "")
+    name = "drum_revolution" + (f"_{args.solver}" if args.solver != "case" else "")
     write_table(name, rows)
     series = []
     for speed in speeds:

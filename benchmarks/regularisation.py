@@ -8,7 +8,7 @@ import argparse
 import json
 import math
 
-from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, run_granflow, write_table
+from _results import OUT, ROOT, run_granflow, write_table
 
 
 VARIANTS = {
@@ -37,7 +37,7 @@ def main():
         folder = OUT / "regularisation" / name.replace("=", "_")
         run_granflow(ROOT / "cases" / "drum.yaml", folder,
                      [f"scene.mesh.size={args.size}", f"time.end_time={end}", f"operation.rotation_speed={args.omega}",
-                      f"output.interval={end / 20}"] + TUMBLER_SOLVER_BEFORE + list(sets), silent=True)
+                      f"output.interval={end / 20}"] + list(sets), silent=True)
         summary = json.loads((folder / "summary.json").read_text())
         row = {"variant": name, "status": summary["status"], "wall_time": summary["wall_time"],
                "steps": summary["steps"], "rejected_steps": summary["rejected_steps"],

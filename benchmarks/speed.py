@@ -339,8 +339,9 @@ def readme_table(readme):
         m = s.get("machine")
         if m is None:
             return "—", "2 cores shared by 2–4 benchmark runs (load not recorded)"
-        return f"{s['cpu_time']:.0f} s", (f"{m['cpus']} cores, load average {m['load_average_start']:.1f} at the start, "
-                                          f"{m['load_average_end']:.1f} at the end")
+        cpu = f"{m['cpu']}, " if m.get("cpu") else ""         # the CPU model, since versions recorded it
+        return f"{s['cpu_time']:.0f} s", (f"{cpu}{m['cpus']} cores, load average {m['load_average_start']:.1f} at the "
+                                          f"start, {m['load_average_end']:.1f} at the end")
 
     shown = {("silo", "stop when sampled"): "`cases/silo_funnel.yaml`, to its 18th sample",
              ("silo", "defaults"): "the same silo run on to its stall (the case before `operation.stop_when_sampled`)",

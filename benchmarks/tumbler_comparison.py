@@ -17,7 +17,7 @@ import json
 import math
 import shutil
 
-from _results import OUT, ROOT, TUMBLER_SOLVER_BEFORE, WALL_PENALTY_ON_MIXTURE, write_table
+from _results import OUT, ROOT, write_table
 
 from granflow.sweep import plan, run_members, write_results
 
@@ -31,7 +31,7 @@ def thesis_values():
 
 def tumblers(jobs, extra, collect=False):
     out = OUT / "tumblers"
-    common = list(extra) + TUMBLER_SOLVER_BEFORE       # the sdc's and adc's own solver too
+    common = list(extra)
     cases = [str(ROOT / "cases" / f"{n}.yaml") for n in ("drum", "sdc", "adc")]
     members = plan(cases, [], common, out)
     if not collect:
@@ -65,9 +65,7 @@ def speeds(jobs, extra):
     # two revolutions at every speed: the end time follows omega, so each speed is planned on its own
     members = [m for w in SPEEDS for m in plan([str(ROOT / "cases" / "drum.yaml")], [f"operation.rotation_speed={w}"],
                                               [f"time.end_time={4 * math.pi / w}",
-                                               f"output.interval={2 * math.pi / w / 20}", WALL_PENALTY_ON_MIXTURE]
-                                              + TUMBLER_SOLVER_BEFORE
-                                              + extra, out)]
+                                               f"output.interval={2 * math.pi / w / 20}"] + extra, out)]
     run_members(members, jobs)
     result = write_results(members, out)
     rows = [{k: r.get(k) for k in ("operation.rotation_speed", "status", "time", "wall_time", "cells", "steps",

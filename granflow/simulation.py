@@ -24,7 +24,7 @@ from .output.fields import FieldWriter
 from .output.run_folder import clear_previous_outputs
 from .discharge import Discharge
 from .filling import Feed
-from .output.summary import StepLog, write_summary
+from .output.summary import StepLog, machine, write_summary
 from .physics.model import Model
 from .physics.outlet import volume_depth
 from .physics.segregation import omega_expression
@@ -306,8 +306,7 @@ class Run:
             "end_time": t_end,
             "wall_time": wallclock.time() - self.wall0,
             "cpu_time": self.comm.allreduce(wallclock.process_time(), op=MPI.SUM),   # every rank's, summed
-            "machine": {"cpus": os.cpu_count(), "load_average_start": self.load0,
-                        "load_average_end": os.getloadavg()[0]},
+            "machine": machine(self.load0),
             "cells": self.cells, "dofs": self.dofs,
             "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step,
             "rejected_steps": stepper.rejected_total,

@@ -51,7 +51,8 @@ def test_run_outputs(tmp_path):
     assert summary["blocks"] == ["flow", "temperature", "interface"]
     assert abs(summary["granular_volume"]["relative_error"]) < 1e-10
     assert summary["dofs"] > 0 and summary["cells"] > 0 and summary["ranks"] == 1
-    assert 0 < summary["cpu_time"] and summary["machine"]["cpus"] >= 1 and summary["machine"]["load_average_end"] >= 0
+    machine = summary["machine"]
+    assert 0 < summary["cpu_time"] and machine["cpus"] >= 1 and machine["load_average_end"] >= 0 and machine["cpu"]
     assert (out / "case.yaml").is_file() and (out / "steps.csv").is_file()
     fields = last_fields(out)
     assert set(fields) == {"u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number"}

@@ -1,6 +1,7 @@
 """summary.json and steps.csv of a run (rank 0 writes)."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Dict, Optional
 
@@ -16,6 +17,25 @@ class StepLog(RowLog):
 
     def __init__(self, path: Path, rank: int, resume_step: Optional[int] = None):
         super().__init__(path, self.COLUMNS, rank, None if resume_step is None else ("step", resume_step))
+
+
+def cpu_model() -> Optional[str]:
+    """The processor's model name (Linux's /proc/cpuinfo), or None where it is not readable: timings from
+    different machines are not comparable, so the summary says which one ran."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None
+
+
+def machine(load_start: float) -> Dict[str, object]:
+    """summary.json's machine: its CPU model, cores, and the load average at the run's start and end."""
+    return {"cpu": cpu_model(), "cpus": os.cpu_count(), "load_average_start": load_start,
+            "load_average_end": os.getloadavg()[0]}
 
 
 def write_summary(path: Path, rank: int, summary: Dict[str, object]) -> None:
