@@ -24,6 +24,7 @@ operation:
   rotation_speed: 0.3    # thesis table 3.2
 solver:                  # measured (benchmarks/speed.py --full, one revolution; docs/calibration.md#the-drum-cases-solver):
   flow_element: equal_order   # with the two below 94 s of CPU against Taylor-Hood's 318 s, h/d +0.65 d, angle -1.06 deg
+                              # (at 1.2 rad/s its layer is thinner on coarse meshes: docs/running.md, drum_revolution)
   reuse_factorisation: true   # Newton-Krylov on the step's LU: 1766 LUs for 2851 Newton iterations (103 s without)
   petsc_options:
     snes_linesearch_type: basic   # the full Newton step: one residual per iteration instead of l2's three

@@ -423,7 +423,7 @@ OPERATION: Dict[str, Param] = {
     "frame": S("tumbler", "tumblers: the frame the equations are solved in: tumbler (the walls at rest, gravity "
                "turning, thesis eqs. 3.8-3.9) or lab (gravity fixed, the wall moving at Omega x x, the rolling bed's "
                "surface steady on the mesh; a circular drum only, scene.family drum)", choices=("tumbler", "lab"),
-               source="benchmarks/drum_frames.py: 2.3x fewer Newton iterations a revolution, h/d 3.7 d lower "
+               source="benchmarks/drum_frames.py: 1.8x fewer Newton iterations a revolution, h/d 6.3 d lower "
                       "(docs/validation.md#speed)"),
     "outlet_mode": S("rate", "silos: outlet velocity from an imposed rate (rate) or Beverloo's law (beverloo), or a "
                      "free orifice open to the atmosphere (free: traction free, the rate emerges from the flow; "

@@ -109,7 +109,9 @@ operation:
   fill_omega: null
   rest_time: 1.0
   stop_fraction: 0.95
+  stop_when_sampled: false
   stall_fraction: 0.02
+  stall_window: 1.0
 time:
   end_time: 20.944
   dt_initial: 0.001
@@ -145,8 +147,12 @@ output:
 solver:
   quadrature_degree: 4
   coupling: split
+  flow_element: equal_order
+  pspg_scale: 1.0
   nitsche_penalty: 1000.0
+  nitsche_viscosity: granular
   max_speed: null
+  max_acceleration: 20000.0
   theta_floor: -0.5
   fraction_tolerance: 0.05
   fines_volume_bound: 0.5
@@ -154,8 +160,14 @@ solver:
   min_iterations: 1
   viscosity_derivative: 1.0
   air_relief_lagged: true
+  reuse_factorisation: true
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
   max_iterations: 25
+  divergence_tolerance: 100.0
   atol: 1.0e-06
   rtol: 1.0e-06
   update_tolerance: 1.0e-10
-  petsc_options: {}
+  petsc_options:
+    snes_linesearch_type: basic
