@@ -516,6 +516,8 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
         if g.fill_level >= top:
             fail("scene.geometry.fill_level", f"must lie below the silo top at {top:g} m")
 
+    if case.is_silo and case.operation.outlet_mode != "rate":
+        _check_beverloo_width(case, fail)
     _check_stages(case, fail)
     if mat.fine_diameter is not None and mat.coarse_diameter is not None \
             and mat.fine_diameter >= mat.coarse_diameter:
@@ -601,6 +603,25 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
         except (KeyError, ValueError) as exc:
             fail("output.data", str(exc).strip("'\""))
         case.output["data"] = str(data)
+
+
+WHY_BEVERLOO = {"beverloo": "outlet_mode beverloo imposes that law's rate",
+                "free": "a free orifice's stall criteria are scaled by that law's rate"}
+
+
+def _check_beverloo_width(case: CaseDraft, fail) -> None:
+    """Beverloo's law (outlet_mode beverloo, and a free orifice's rate estimate) needs an orifice wider than
+    its empty annulus k d (physics/outlet.discharge_rate)."""
+    from .geometry import scene_outline
+    op = case.operation
+    width = scene_outline(case).outlet()[1]
+    annulus = op.beverloo_k * case.material.diameter
+    if width <= annulus:
+        key = "scene.geometry.outlet_width" if case.scene.family != "gmsh" else "operation.outlet_mode"
+        fail(key, f"the outlet, {width:g} m wide, is no wider than Beverloo's empty annulus k d = "
+             f"{op.beverloo_k:g} x {case.material.diameter:g} m = {annulus:g} m (operation.beverloo_k, "
+             f"material.diameter), so by Beverloo's law it does not flow ({WHY_BEVERLOO[op.outlet_mode]}): widen "
+             "the outlet, or impose a rate with outlet_mode: rate and operation.outlet_rate")
 
 
 def _check_user_geometry(case: CaseDraft, source: str) -> None:

@@ -121,6 +121,10 @@ MALFORMED = [
      "segregation"),
     ("outlet_wider_than_silo", "scene: {family: silo, geometry: {outlet_width: 0.2}}\n", [],
      "scene.geometry.outlet_width", "smaller"),
+    ("beverloo_outlet_below_k_d", "scene: {family: silo, geometry: {outlet_width: 0.002}}\nmaterial: "
+     "{diameter: 0.0017}\noperation: {outlet_mode: beverloo}\n", [], "scene.geometry.outlet_width", "k d = 1.5 x"),
+    ("free_outlet_below_k_d", "scene: {family: silo, geometry: {outlet_width: 0.002}}\nmaterial: "
+     "{diameter: 0.0017}\noperation: {outlet_mode: free}\n", [], "scene.geometry.outlet_width", "stall criteria"),
     ("fill_above_top", "scene: {family: silo, geometry: {fill_level: 5.0}}\n", [],
      "scene.geometry.fill_level", "top"),
     ("bad_override", DRUM, ["material.density=light"], "material.density", "a number"),
