@@ -37,6 +37,11 @@ class SplitSolver:
         self.case = case
         self._monolithic = None          # built only for a failure message (the residual hot spot)
 
+    def set_careful(self, on: bool) -> None:
+        """NonlinearSolver.set_careful for both steps."""
+        self.flow_solver.set_careful(on)
+        self.fines_solver.set_careful(on)
+
     # -- copying fields between the monolithic state and the sub-models ------------------------------
     def _copy(self, src_model, src_state, dst_model, dst_state, fields) -> None:
         for f in fields:

@@ -166,6 +166,18 @@ class NonlinearSolver:
         self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
         self.options = merged
+        self.divergence_test = True            # off: only max_iterations ends a non-converging Newton
+        self._prefix = prefix
+
+    def set_careful(self, on: bool) -> None:
+        """The last resort for a step that failed at dt_min: Newton damped by the l2 line search (the default,
+        for a case that takes the full step) and run without the divergence test; off: the case's own. (This
+        petsc4py has no SNES.getLineSearch: the type goes through the options database, re-read.)"""
+        self.divergence_test = not on
+        key = "snes_linesearch_type"
+        if self.options[key] != DEFAULT_OPTIONS[key]:
+            PETSc.Options()[self._prefix + key] = DEFAULT_OPTIONS[key] if on else self.options[key]
+            self.snes.setFromOptions()
 
     def unused_user_options(self):
         """The case's solver.petsc_options that PETSc has not read (a misspelled or inapplicable option has
@@ -199,7 +211,8 @@ class NonlinearSolver:
             self._after_linear_solve(snes.getKSP())
         if not np.isfinite(fnorm):
             return reason.DIVERGED_FNORM_NAN
-        if it > 0 and fnorm > self.divergence_tolerance * max(self.f0, self.atol * self.norm_scale):
+        if self.divergence_test and it > 0 \
+                and fnorm > self.divergence_tolerance * max(self.f0, self.atol * self.norm_scale):
             return reason.DIVERGED_DTOL        # PETSc's divtol test, which this test replaces
         if it < self.min_it:
             return reason.CONVERGED_ITERATING

@@ -6,7 +6,9 @@ run's physical bounds, and the largest speed's rise since the last state: `runaw
 `time.error_tolerance` the step's local truncation error is estimated from the distance to the quadratic
 extrapolation of the last three states (LocalError) and a step above the tolerance is rejected too. A
 failed, inadmissible or inaccurate step is retried from the last good state with a smaller step; at
-dt_min the controller raises StepFailure and `failure` says what failed last.
+dt_min the controller raises StepFailure and `failure` says what failed last. A step whose Newton failed at
+dt_min is first tried once more there carefully (NonlinearSolver.set_careful: the l2 line search, no
+divergence test): the full Newton step and the divergence test are speed levers, never what stops a run.
 """
 from __future__ import annotations
 
@@ -124,9 +126,18 @@ class TimeStepper:
 
     def advance(self, t_end: float) -> StepResult:
         """Solve the next step towards t_end, retrying smaller until it is accepted (StepFailure at dt_min)."""
+        speed_n = self.speed(self.model.w_n)       # between steps w holds w_n: the CFL bound's speed too
+        dt = self.controller.propose(self.t, t_end, speed_n, self.h)
+        self.careful = False
+        try:
+            return self._advance(dt, speed_n)
+        finally:
+            if self.careful:
+                self.solver.set_careful(False)
+
+    def _advance(self, dt: float, speed_n: float) -> StepResult:
+        """advance() from the proposed dt: the attempts until one is accepted."""
         m, ctl = self.model, self.controller
-        speed_n = self.speed(m.w_n)                # between steps w holds w_n: the CFL bound's speed too
-        dt = ctl.propose(self.t, t_end, speed_n, self.h)
         rejected = 0
         while True:
             m.set_time(self.t + dt)
@@ -162,6 +173,13 @@ class TimeStepper:
                             "runaway": runaway is not None}
             rejected += 1
             self.rejected_total += 1
+            if not result.converged and dt <= ctl.dt_min * (1 + 1e-12) and not self.careful:
+                self.careful = True                   # the last resort: the same step, Newton damped and let run
+                self.solver.set_careful(True)
+                self.log(f"\n  step at t = {self.t + dt:.6g} s, dt = {dt:.3g} s failed ({reason} after "
+                         f"{result.iterations} its): retrying at dt_min with the l2 line search and no "
+                         "divergence test")
+                continue
             self.log(f"\n  step at t = {self.t + dt:.6g} s, dt = {dt:.3g} s failed "
                      f"({reason} after {result.iterations} its): retrying smaller")
             dt = ctl.rejected_for_error(dt, error) if inaccurate else ctl.rejected_step(dt)

@@ -3,7 +3,11 @@ PETSc's, divtol included, so it applies it itself. A diverging attempt (in the f
 the residual grew by tens of orders of magnitude before MUMPS ran out of workspace) stops once its
 residual exceeds divtol times its first one, or times atol's where the first one is below it; a residual
 that grows less, as accepted steps' do (within two orders there), keeps Newton iterating."""
+import json
+
 from petsc4py import PETSc
+
+from conftest import CASES, run_cli
 
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
@@ -36,3 +40,29 @@ def test_newton_stops_once_the_residual_grows_past_divtol():
     assert solver._converged(solver.snes, 1, (0, 0, 1e3 * floor)) == Reason.CONVERGED_ITERATING
     assert solver._converged(solver.snes, 2, (0, 0, 2e4 * floor)) == Reason.DIVERGED_DTOL
     solver.close()
+
+
+def test_careful_newton_has_no_divergence_test_and_restores_the_case_s_line_search():
+    solver = solver_for(1e2)
+    f0 = 1e3 * solver.atol * solver.norm_scale
+    solver.options["snes_linesearch_type"] = "basic"          # as the drum case sets it
+    solver.set_careful(True)
+    assert PETSc.Options()[solver._prefix + "snes_linesearch_type"] == "l2"
+    assert solver._converged(solver.snes, 0, (0, 0, f0)) == Reason.CONVERGED_ITERATING
+    assert solver._converged(solver.snes, 1, (0, 0, 1e6 * f0)) == Reason.CONVERGED_ITERATING
+    solver.set_careful(False)
+    assert PETSc.Options()[solver._prefix + "snes_linesearch_type"] == "basic"
+    assert solver._converged(solver.snes, 1, (0, 0, 1e6 * f0)) == Reason.DIVERGED_DTOL
+    solver.close()
+
+
+def test_a_step_failed_at_dt_min_is_retried_carefully(tmp_path):
+    """End to end, a hard case: the drum case's full Newton step (line search basic) and divergence test at
+    3 rad/s on a coarse mesh (Fr = 0.92, near centrifuging) failed at every step size down to dt_min at
+    t = 0.635 s; the last resort, the same step at dt_min with the l2 line search and no divergence test,
+    passes it, and the run completes its second."""
+    out = tmp_path / "fast"
+    run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet", "--set", "operation.rotation_speed=3.0",
+             "--set", "scene.mesh.size=0.009", "--set", "time.end_time=1.0"], cwd=tmp_path)
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+    assert "retrying at dt_min with the l2 line search and no divergence test" in (out / "run.log").read_text()
