@@ -392,8 +392,13 @@ SEGREGATION: Dict[str, Param] = {
 INTERFACE: Dict[str, Param] = {
     "thickness": F(None, "m", "eps_phi; null = half the bulk element size", gt=0, optional=True),
     "reinit_speed": F(None, "m/s", "gamma_r; null = the scene velocity scale (tumblers 2|omega|R, silos "
-                      "the mean discharge velocity in the cylinder; a tumbler at rest sqrt(g d), a grain's fall over its "
-                      "own size)", gt=0, optional=True),
+                      "the mean discharge velocity in the cylinder), at least reinit_speed_min; a tumbler at rest "
+                      "sqrt(g d), a grain's fall over its own size", gt=0, optional=True),
+    "reinit_speed_min": F(2.5e-3, "m/s", "the least default gamma_r (reinit_speed null): a slow scene's own speed "
+                          "keeps no profile against the spurious currents at its surface", gt=0,
+                          source="measured (docs/model.md, L1): a mass-flow silo at outlet_rate 1e-7 (its own speed "
+                                 "1.3e-5 m/s) failed at 0.83 s, and ran 10 s with 2.5e-3 m/s (1e-3 failed); below "
+                                 "every shipped case's own speed (the funnel silo's 2.8e-3)"),
     "normal_regularisation": F(1e-3, "-", "delta in n = grad phi / sqrt(|grad phi|^2 + (delta/eps)^2)", gt=0),
     "escape_speed": F(None, "m/s", "v_e of the air escape flux (L1e): where grains and air are mixed more "
                       "than a resolved interface explains, grains drift along g at v_e (air rises out); "

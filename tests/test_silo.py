@@ -38,6 +38,18 @@ def test_balances_close(tmp_path, planar):
     assert 0 < s["fraction_discharged"] < 0.1
 
 
+def test_a_slow_discharge_keeps_its_surface(tmp_path):
+    """A feeder's slow discharge: the mass-flow silo at outlet_rate 1e-7 m^3/s, its own speed 1.3e-5 m/s. With
+    that for L1's gamma_r its surface kept no profile (phi 1.31, the run failed at 0.83 s); the default
+    gamma_r is at least physics.interface_params.reinit_speed_min."""
+    out = tmp_path / "slow"
+    run_cli(["run", CASES / "silo_mass.yaml", "--out", out, "--quiet", "--set", "operation.outlet_rate=1e-7",
+             "--set", "time.end_time=3", "--set", "output.interval=1.0"], cwd=tmp_path)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "completed", s["message"]
+    assert abs(s["granular_balance"]["relative_error"]) < 1e-5
+
+
 def test_no_percolation_keeps_the_stream_at_omega0(tmp_path):
     out = silo_run(tmp_path, "silo", 1.0, ["--set", "physics.segregation_params.percolation.law=thesis_linear",
                                            "--set", "physics.segregation_params.percolation.K=0"])
