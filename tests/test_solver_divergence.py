@@ -42,16 +42,30 @@ def test_newton_stops_once_the_residual_grows_past_divtol():
     solver.close()
 
 
-def test_careful_newton_has_no_divergence_test_and_restores_the_case_s_line_search():
+def line_search_type(snes, tmp_path):
+    """The SNES's own line search type, as SNESView prints it (this petsc4py has no getLineSearch)."""
+    path = tmp_path / "snes.txt"
+    viewer = PETSc.Viewer().createASCII(str(path))
+    snes.view(viewer)
+    viewer.destroy()
+    lines = path.read_text().splitlines()
+    at = next(i for i, line in enumerate(lines) if "SNESLineSearch Object" in line)
+    return lines[at + 1].split("type:")[1].strip()
+
+
+def test_careful_newton_has_no_divergence_test_and_restores_the_case_s_line_search(tmp_path):
     solver = solver_for(1e2)
     f0 = 1e3 * solver.atol * solver.norm_scale
     solver.options["snes_linesearch_type"] = "basic"          # as the drum case sets it
+    PETSc.Options()[solver._prefix + "snes_linesearch_type"] = "basic"
+    solver.snes.setFromOptions()
+    assert line_search_type(solver.snes, tmp_path) == "basic"
     solver.set_careful(True)
-    assert PETSc.Options()[solver._prefix + "snes_linesearch_type"] == "l2"
+    assert line_search_type(solver.snes, tmp_path) == "l2"
     assert solver._converged(solver.snes, 0, (0, 0, f0)) == Reason.CONVERGED_ITERATING
     assert solver._converged(solver.snes, 1, (0, 0, 1e6 * f0)) == Reason.CONVERGED_ITERATING
     solver.set_careful(False)
-    assert PETSc.Options()[solver._prefix + "snes_linesearch_type"] == "basic"
+    assert line_search_type(solver.snes, tmp_path) == "basic"
     assert solver._converged(solver.snes, 1, (0, 0, 1e6 * f0)) == Reason.DIVERGED_DTOL
     solver.close()
 
