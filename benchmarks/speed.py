@@ -9,7 +9,9 @@ Newton iterations per step, and the error against the defaults' own answer on th
   surface angle.
 `--against COMMIT` adds the lever "code of COMMIT": the same window run by the granflow of another commit
 (a git worktree of it), for a change that no case option selects; the case files are this checkout's.
-`--scaling` adds the cost per simulated second against the cell count (three mesh sizes; fitted power).
+`--scaling` adds the cost per simulated second against the cell count (three mesh sizes; fitted power), and
+the meshes of at least MPI_CELLS cells on `mpirun -n 2`; `--scaling-solver case` runs the drum's on the drum
+case's own solver instead of the levers' reference.
 Writes results/speed.{csv,json,png}; run folders in results/speed/.
 `--full` runs whole runs instead, for the levers given (FULL_LEVERS by default): the funnel silo's
 discharge to its end, each lever's 18 outlet samples against the defaults' (NRMSE of the normalised fines
@@ -125,6 +127,7 @@ FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterati
                "adc": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
+CASE_SOLVER_SUFFIX = ", the drum case's solver"      # the labels of --scaling-solver case
 CHECKOUTS = {}             # lever -> the checkout whose granflow runs it (--against); the others: ROOT
 
 
@@ -397,6 +400,8 @@ def main():
     ap.add_argument("--drum-window", type=float, default=5.0)
     ap.add_argument("--against", help="also run each window with the granflow of this git commit")
     ap.add_argument("--scaling", action="store_true")
+    ap.add_argument("--scaling-solver", choices=["reference", "case"], default="reference",
+                    help="--scaling on the drum: the levers' reference solver (pinned), or the drum case's own")
     ap.add_argument("--collect", action="store_true")
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--reuse", action="store_true", help="keep the run folders that hold a finished run")
@@ -437,23 +442,28 @@ def main():
             rows.append(row(scene, label, folder, reference, window))
             write_table("speed", rows)
         if a.scaling:
+            # the scene's pinned reference solver, or (--scaling-solver case, the drum) the drum case's own
+            own = a.scaling_solver == "case" and scene == "drum"
+            solver, suffix = (DRUM_CASE_SOLVER, CASE_SOLVER_SUFFIX) if own else ([], "")
             for h in SCALING_SIZES[scene]:
-                folder = run(scene, f"mesh {h}", [f"scene.mesh.size={h}"], {}, 1, window / 5, a.collect)
-                serial = dict(row(scene, f"mesh {h}", folder, folder, window / 5), mesh_size=h)
+                label = f"mesh {h}{suffix}"
+                folder = run(scene, label, [f"scene.mesh.size={h}"] + solver, {}, 1, window / 5, a.collect)
+                serial = dict(row(scene, label, folder, folder, window / 5), mesh_size=h)
                 rows.append(serial)
                 if serial["cells"] >= MPI_CELLS and serial["status"] == "completed":
-                    par = run(scene, f"mesh {h} mpirun -n 2", [f"scene.mesh.size={h}"], {}, 2, window / 5, a.collect)
-                    prow = row(scene, f"mesh {h} mpirun -n 2", par, par, window / 5)
+                    label = f"mesh {h} mpirun -n 2{suffix}"
+                    par = run(scene, label, [f"scene.mesh.size={h}"] + solver, {}, 2, window / 5, a.collect)
+                    prow = row(scene, label, par, par, window / 5)
                     prow.update(mpi_mesh_size=h, mpi_speed_up=serial["wall_time"] / prow["wall_time"])
                     rows.append(prow)
-            pts = [(r["cells"], r["wall_per_simulated_s"]) for r in rows if r["scene"] == scene and "mesh_size" in r
-                   and r["status"] == "completed"]
+            group = [r for r in rows if r["scene"] == scene and "mesh_size" in r
+                     and (CASE_SOLVER_SUFFIX in r["lever"]) == own]
+            pts = [(r["cells"], r["wall_per_simulated_s"]) for r in group if r["status"] == "completed"]
             if len(pts) >= 2:
                 n, c = np.array(pts).T
                 exponent = float(np.polyfit(np.log(n), np.log(c), 1)[0])
-                for r in rows:
-                    if r["scene"] == scene and "mesh_size" in r:
-                        r["cost_exponent"] = exponent
+                for r in group:
+                    r["cost_exponent"] = exponent
     write_table("speed", rows)
     series = []
     for scene in a.scenes:
