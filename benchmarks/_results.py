@@ -27,9 +27,9 @@ WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 # cases/drum.yaml's and sdc.yaml's solver before they took the equal-order flow element, no line search and
 # Newton-Krylov on the step's LU (issue 15; docs/calibration.md#the-drum-cases-solver): Taylor-Hood, the l2 line
 # search, an LU every Newton iteration (adc.yaml's still). Pinned by speed.py's drum and sdc rows (the levers'
-# reference), segregation_coupling.py's drum, robustness.py --drum-solver before and drum_revolution.py --solver
-# taylor_hood / equal_order, so that they regenerate their tables; tumbler_comparison.py, drum_frames.py,
-# regularisation.py and drum_revolution.py run the cases as they stand.
+# reference), robustness.py --drum-solver before and drum_revolution.py --solver taylor_hood / equal_order, so
+# that they regenerate their tables; tumbler_comparison.py, drum_frames.py, regularisation.py,
+# segregation_coupling.py's drum and drum_revolution.py run the cases as they stand.
 TUMBLER_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
                       "solver.reuse_factorisation=false"]
 TUMBLER_SOLVER_CASES = ("drum", "sdc")        # the cases whose own solver changed (the pin matters for them)

@@ -8,16 +8,18 @@ Both scenes run with solver.coupling = monolithic and = split:
     fraction against the monolithic run.
 Writes results/segregation_coupling.{csv,json}.
 
-    .venv/bin/python benchmarks/segregation_coupling.py [--jobs 2] [--collect]
+    .venv/bin/python benchmarks/segregation_coupling.py [--jobs 2] [--collect] [--scenes drum silo_funnel]
 
---collect tabulates the run folders already in results/coupling instead of running them.
+--collect tabulates the run folders already in results/coupling instead of running them; --scenes runs only
+those scenes and keeps the table's rows of the others. The drum runs its case's own solver (the equal-order
+element, the full Newton step, Newton-Krylov on the step's LU).
 """
 import argparse
 import json
 import math
 
 import numpy as np
-from _results import OUT, ROOT, SILO_STOP_BEFORE, TUMBLER_SOLVER_BEFORE, write_table
+from _results import OUT, ROOT, SILO_STOP_BEFORE, write_table
 
 from granflow.postprocess.fields import FieldSeries
 from granflow.postprocess.segregation import radial_core
@@ -26,18 +28,21 @@ from granflow.sweep import plan, run_members
 
 DRUM = [f"time.end_time={2 * math.pi / 0.3}", "scene.mesh.size=0.01", "physics.segregation=true",
         "material.fine_diameter=0.45e-3", "material.coarse_diameter=0.9e-3",
-        "physics.segregation_params.omega0=0.2", "output.interval=1.0"] + TUMBLER_SOLVER_BEFORE
+        "physics.segregation_params.omega0=0.2", "output.interval=1.0"]
+SCENES = ("drum", "silo_funnel")
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--collect", action="store_true", help="tabulate the run folders already there")
+    ap.add_argument("--scenes", nargs="+", choices=SCENES, default=list(SCENES))
     args = ap.parse_args()
     out = OUT / "coupling"
     vary = ["solver.coupling=monolithic,split"]
-    drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM, out)
-    silo = plan([str(ROOT / "cases" / "silo_funnel.yaml")], vary, SILO_STOP_BEFORE, out)
+    drum = plan([str(ROOT / "cases" / "drum.yaml")], vary, DRUM, out) if "drum" in args.scenes else []
+    silo = plan([str(ROOT / "cases" / "silo_funnel.yaml")], vary, SILO_STOP_BEFORE, out) \
+        if "silo_funnel" in args.scenes else []
     if not args.collect:
         run_members(drum + silo, args.jobs)
     rows = []
@@ -70,7 +75,10 @@ def main():
                      "nrmse_to_monolithic": nrmse(*xy, *ref)})
     for r in rows:
         print(r)
-    write_table("segregation_coupling", rows)
+    table = OUT / "segregation_coupling.json"
+    before = json.loads(table.read_text()) if table.is_file() else []
+    write_table("segregation_coupling", [r for scene in SCENES
+                                         for r in (rows if scene in args.scenes else before) if r["scene"] == scene])
 
 
 if __name__ == "__main__":
