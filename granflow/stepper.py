@@ -88,6 +88,7 @@ class TimeStepper:
         self.local_error = LocalError(model) if controller.error_tolerance is not None else None
         self.newton_total, self.rejected_total = 0, 0
         self.failure: Optional[Dict[str, object]] = None     # the last failed attempt
+        self.careful = False          # the step's last resort at dt_min is in use (NonlinearSolver.set_careful)
         # the rejected attempts by kind (SNES's reason, inadmissible, inaccurate): attempts and their iterations
         self.rejections: Dict[str, Dict[str, int]] = {}
 
