@@ -16,13 +16,14 @@ Writes results/speed.{csv,json,png}; run folders in results/speed/.
 `--full` runs whole runs instead, for the levers given (FULL_LEVERS by default): the funnel silo's
 discharge to its end, each lever's 18 outlet samples against the defaults' (NRMSE of the normalised fines
 fraction, the answer held to 0.5 %) and the balances; one revolution of the drum, its mid-chord h/d and
-angle against the defaults' (h held to 1 d); `--scenes sdc adc`: the double cones' whole 60 s, their h/d and
-angle over the last two revolutions against the defaults'; `--scenes dem_silo`: the flat-bottomed DEM silo's discharge
+angle against the defaults' (h held to 1 d); `--scenes sdc adc ding`: the double cones' and Ding's drum's
+(cases/drum_ding2001.yaml) whole 60 s, their h/d and angle over the last two revolutions against the
+defaults'; `--scenes dem_silo`: the flat-bottomed DEM silo's discharge
 (cases/dem_silo_flat.yaml, 12 s, against LIGGGHTS's 1611 s), its equal-mass samples against the defaults'
 and the rate and corner speed of benchmarks/dem_validation.py: results/speed_full.{csv,json}.
 
     .venv/bin/python benchmarks/speed.py [--scenes silo drum] [--levers ...] [--against COMMIT] [--scaling] [--collect]
-    .venv/bin/python benchmarks/speed.py --full [--scenes silo drum dem_silo sdc adc] [--levers ...] [--collect]
+    .venv/bin/python benchmarks/speed.py --full [--scenes silo drum dem_silo sdc adc ding] [--levers ...] [--collect]
     .venv/bin/python benchmarks/speed.py --profile [--scenes silo drum]     # results/speed_profile.csv
     .venv/bin/python benchmarks/speed.py --readme README.md                 # the README's cost table
 """
@@ -42,8 +43,9 @@ from _results import (OUT, ROOT, SILO_STOP_BEFORE, TUMBLER_SOLVER_BEFORE, TUMBLE
                       read_csv, run_granflow, write_table)
 
 CASES = {"silo": ROOT / "cases" / "silo_funnel.yaml", "drum": ROOT / "cases" / "drum.yaml",
-         "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml",          # dem_silo, sdc, adc: --full only
-         "sdc": ROOT / "cases" / "sdc.yaml", "adc": ROOT / "cases" / "adc.yaml"}
+         "dem_silo": ROOT / "cases" / "dem_silo_flat.yaml",          # dem_silo, sdc, adc, ding: --full only
+         "sdc": ROOT / "cases" / "sdc.yaml", "adc": ROOT / "cases" / "adc.yaml",
+         "ding": ROOT / "cases" / "drum_ding2001.yaml"}
 # Every run of a scene starts from these overrides, a lever's own after them: the drum's and the sdc's rows were
 # measured on their cases' solver before it changed (Taylor-Hood, l2, an LU per iteration), which stays their
 # "defaults"; the cases' solver since is the lever "equal-order flow, no line search, Newton-Krylov on the last LU".
@@ -124,7 +126,8 @@ FULL_LEVERS = {"silo": ["defaults", "dt_max 0.1 s", "dt_max 0.2 s", "max_iterati
                "dem_silo": ["defaults", "dt_max 0.01 s", "dt_max 0.02 s", "dt_max 0.05 s", "error control 1e-2",
                             "error control 3e-3", "mpirun -n 2"],
                "sdc": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"],
-               "adc": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"]}
+               "adc": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"],
+               "ding": ["defaults", "equal-order flow, no line search, Newton-Krylov on the last LU"]}
 SCALING_SIZES = {"silo": [0.008, 0.004, 0.002, 0.001], "drum": [0.012, 0.006, 0.003, 0.0015]}
 MPI_CELLS = 10000          # the scaling's meshes of at least this many cells also run on 2 ranks
 CASE_SOLVER_SUFFIX = ", the drum case's solver"      # the labels of --scaling-solver case
@@ -267,9 +270,9 @@ def dem_silo_error(folder, reference):
 # the whole run of each scene: the silo's discharge to its end, one revolution of the drum (0.3 rad/s), the
 # DEM silo's discharge (to its end_time, 12 s)
 FULL_WINDOWS = {"silo": None, "drum": 21.0, "dem_silo": None,          # 2 pi/0.3 = 20.9 s
-                "sdc": None, "adc": None}                             # the double cones' whole 60 s
+                "sdc": None, "adc": None, "ding": None}       # the double cones' and Ding's drum's whole 60 s
 FULL_ERRORS = {"silo": samples_error, "drum": revolution_error, "dem_silo": dem_silo_error,
-               "sdc": revolution_error, "adc": revolution_error}
+               "sdc": revolution_error, "adc": revolution_error, "ding": revolution_error}
 
 
 def full_runs(scene, levers, collect):
@@ -408,8 +411,8 @@ def main():
     ap.add_argument("--profile", action="store_true", help="only profile each scene's window (cProfile)")
     ap.add_argument("--readme", help="only rewrite this README's cost table from the results")
     a = ap.parse_args()
-    if not a.full and {"dem_silo", "sdc", "adc"} & set(a.scenes):
-        ap.error("--scenes dem_silo, sdc, adc: whole runs only (--full)")
+    if not a.full and {"dem_silo", "sdc", "adc", "ding"} & set(a.scenes):
+        ap.error("--scenes dem_silo, sdc, adc, ding: whole runs only (--full)")
     if a.readme:
         readme_table(a.readme)
         return
