@@ -32,7 +32,7 @@ def reinit_speed(ctx) -> float:
     """gamma_r: the case's, or the scene's own speed (tumbler rim 2|omega|R, silo mean discharge velocity)
     but at least reinit_speed_min; a scene without one, a tumbler at rest, takes the grains' fall speed
     sqrt(g d). As gamma_r -> 0 L1 keeps no profile against the spurious currents at the surface (a drum at
-    rest failed at 1.3-3 s with 1e-4 and 1e-3 m/s, and kept phi only within [-0.16, 1.07] at the floor)."""
+    rest failed at 1.3-3 s with 1e-4 and 1e-3 m/s, and reached phi -0.22 and 1.10 at the floor)."""
     params = ctx.case.physics.interface_params
     if params.reinit_speed is not None:
         return params.reinit_speed
