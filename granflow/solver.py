@@ -94,16 +94,37 @@ class JacobianMatrix:
         self.mat.assemble()     # also marks the values as changed, so the next LU refactorises
 
 
+# MUMPS's INFOG(1) error codes a run meets (MUMPS 5 users' guide, "Error diagnostics"), and what to do
+MUMPS_ERRORS = {-8: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -9: "its workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -10: "the matrix is numerically singular",
+                -13: "a memory allocation failed: the machine is out of memory",
+                -14: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -15: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -19: "solver.petsc_options.mat_mumps_icntl_23 (its memory per process, MB) is too small",
+                -20: "its reception buffer too small: raise solver.petsc_options.mat_mumps_icntl_14"}
+
+
 @dataclass
 class SolveResult:
     converged: bool
     iterations: int
     reason: int
     residual: float
+    factor_error: Optional[int] = None       # MUMPS's INFOG(1) where its factorisation failed
+
+    @property
+    def snes_reason(self) -> str:
+        return REASONS.get(self.reason, str(self.reason))
 
     @property
     def reason_name(self) -> str:
-        return REASONS.get(self.reason, str(self.reason))
+        """SNES's reason, with MUMPS's where the factorisation failed (a failure message)."""
+        name = self.snes_reason
+        if self.factor_error is None:
+            return name
+        why = MUMPS_ERRORS.get(self.factor_error, "see MUMPS's error diagnostics")
+        return f"{name}, the LU factorisation failed (MUMPS INFOG(1) = {self.factor_error}: {why})"
 
 
 class NonlinearSolver:
@@ -283,16 +304,28 @@ class NonlinearSolver:
         try:
             self.snes.solve(None, self.x)
         except PETSc.Error:
+            error = self._factor_error()
             self._reset_factorisation()
-            return SolveResult(False, self.snes.getIterationNumber(), -99, float("nan"))
+            return SolveResult(False, self.snes.getIterationNumber(), -99, float("nan"), error)
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
         fnorm = self.snes.getFunctionNorm()
         self._update(self.x)
         finite = bool(np.isfinite(self.x.norm()))
+        error = None
         if reason <= 0 or not finite:
+            error = self._factor_error()
             self._reset_factorisation()
-        return SolveResult(reason > 0 and finite, its, reason, fnorm)
+        return SolveResult(reason > 0 and finite, its, reason, fnorm, error)
+
+    def _factor_error(self) -> Optional[int]:
+        """MUMPS's INFOG(1) after a failed solve, where it is an error (negative; the same on every rank);
+        None when the factorisation did not fail, or the LU is not MUMPS's."""
+        try:
+            info = self.snes.getKSP().getPC().getFactorMatrix().getMumpsInfog(1)
+        except (PETSc.Error, AttributeError):
+            return None
+        return int(info) if info < 0 else None
 
     def _reset_factorisation(self) -> None:
         """Drop the LU factors after a failure: PETSc keeps a failed factorisation's error flag, and

@@ -165,7 +165,7 @@ class TimeStepper:
                 kind = "inaccurate"
             else:
                 reason = result.reason_name if problem is None else f"converged to {problem}"
-                kind = result.reason_name if problem is None else "inadmissible"
+                kind = result.snes_reason if problem is None else "inadmissible"
             tally = self.rejections.setdefault(kind, {"attempts": 0, "newton_iterations": 0})
             tally["attempts"] += 1
             tally["newton_iterations"] += result.iterations
