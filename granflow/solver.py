@@ -102,7 +102,9 @@ MUMPS_ERRORS = {-8: "its integer workspace too small: raise solver.petsc_options
                 -14: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
                 -15: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
                 -19: "solver.petsc_options.mat_mumps_icntl_23 (its memory per process, MB) is too small",
-                -20: "its reception buffer too small: raise solver.petsc_options.mat_mumps_icntl_14"}
+                -20: "its reception buffer too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -38: "a parallel ordering (mat_mumps_icntl_28 2) needs PT-SCOTCH or ParMETIS, which this MUMPS "
+                     "was built without: remove solver.petsc_options.mat_mumps_icntl_28 / _29"}
 
 
 @dataclass
