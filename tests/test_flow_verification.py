@@ -421,7 +421,8 @@ def test_solver_recovers_after_a_failed_factorisation():
     starving = {"mat_mumps_icntl_14": 0, "mat_mumps_icntl_23": 1}      # 1 MB for MUMPS: it must fail
     solver = NonlinearSolver(model, case, starving)
     first = solver.solve()
-    assert not first.converged and first.reason_name == "DIVERGED_LINEAR_SOLVE"
+    assert not first.converged and first.snes_reason == "DIVERGED_LINEAR_SOLVE"
+    assert first.factor_error == -19 and "mat_mumps_icntl_23" in first.reason_name     # MUMPS's own reason
     opts = PETSc.Options()
     for key in starving:
         opts[solver.snes.getOptionsPrefix() + key] = {"mat_mumps_icntl_14": 200, "mat_mumps_icntl_23": 0}[key]
