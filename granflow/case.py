@@ -613,10 +613,11 @@ def _check_beverloo_width(case: CaseDraft, fail) -> None:
     """Beverloo's law (outlet_mode beverloo, and a free orifice's rate estimate) needs an orifice wider than
     its empty annulus k d (physics/outlet.discharge_rate)."""
     from .geometry import scene_outline
+    from .physics.outlet import beverloo_width
     op = case.operation
-    width = scene_outline(case).outlet()[1]
-    annulus = op.beverloo_k * case.material.diameter
-    if width <= annulus:
+    outline = scene_outline(case)
+    if beverloo_width(case, outline) <= 0:
+        width, annulus = outline.outlet()[1], op.beverloo_k * case.material.diameter
         key = "scene.geometry.outlet_width" if case.scene.family != "gmsh" else "operation.outlet_mode"
         fail(key, f"the outlet, {width:g} m wide, is no wider than Beverloo's empty annulus k d = "
              f"{op.beverloo_k:g} x {case.material.diameter:g} m = {annulus:g} m (operation.beverloo_k, "

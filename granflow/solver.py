@@ -95,14 +95,15 @@ class JacobianMatrix:
 
 
 # MUMPS's INFOG(1) error codes a run meets (MUMPS 5 users' guide, "Error diagnostics"), and what to do
-MUMPS_ERRORS = {-8: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
-                -9: "its workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
+RAISE_ICNTL_14 = "raise solver.petsc_options.mat_mumps_icntl_14"
+MUMPS_ERRORS = {-8: f"its integer workspace too small: {RAISE_ICNTL_14}",
+                -9: f"its workspace too small: {RAISE_ICNTL_14}",
                 -10: "the matrix is numerically singular",
                 -13: "a memory allocation failed: the machine is out of memory",
-                -14: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
-                -15: "its integer workspace too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -14: f"its integer workspace too small: {RAISE_ICNTL_14}",
+                -15: f"its integer workspace too small: {RAISE_ICNTL_14}",
                 -19: "solver.petsc_options.mat_mumps_icntl_23 (its memory per process, MB) is too small",
-                -20: "its reception buffer too small: raise solver.petsc_options.mat_mumps_icntl_14",
+                -20: f"its reception buffer too small: {RAISE_ICNTL_14}",
                 -38: "a parallel ordering (mat_mumps_icntl_28 2) needs PT-SCOTCH or ParMETIS, which this MUMPS "
                      "was built without: remove solver.petsc_options.mat_mumps_icntl_28 / _29"}
 
@@ -306,27 +307,24 @@ class NonlinearSolver:
         try:
             self.snes.solve(None, self.x)
         except PETSc.Error:
-            error = self._factor_error()
-            self._reset_factorisation()
-            return SolveResult(False, self.snes.getIterationNumber(), -99, float("nan"), error)
+            return SolveResult(False, self.snes.getIterationNumber(), -99, float("nan"), self._after_failure())
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
         fnorm = self.snes.getFunctionNorm()
         self._update(self.x)
         finite = bool(np.isfinite(self.x.norm()))
-        error = None
-        if reason <= 0 or not finite:
-            error = self._factor_error()
-            self._reset_factorisation()
-        return SolveResult(reason > 0 and finite, its, reason, fnorm, error)
+        failed = reason <= 0 or not finite
+        return SolveResult(not failed, its, reason, fnorm, self._after_failure() if failed else None)
 
-    def _factor_error(self) -> Optional[int]:
-        """MUMPS's INFOG(1) after a failed solve, where it is an error (negative; the same on every rank);
-        None when the factorisation did not fail, or the LU is not MUMPS's."""
+    def _after_failure(self) -> Optional[int]:
+        """After a failed solve: MUMPS's INFOG(1) where it is an error (negative; the same on every rank;
+        None when the factorisation did not fail, or the LU is not MUMPS's), read before the factors are
+        dropped (_reset_factorisation)."""
         try:
             info = self.snes.getKSP().getPC().getFactorMatrix().getMumpsInfog(1)
         except (PETSc.Error, AttributeError):
-            return None
+            info = 0
+        self._reset_factorisation()
         return int(info) if info < 0 else None
 
     def _reset_factorisation(self) -> None:

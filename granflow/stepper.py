@@ -174,15 +174,14 @@ class TimeStepper:
                             "runaway": runaway is not None}
             rejected += 1
             self.rejected_total += 1
-            if not result.converged and dt <= ctl.dt_min * (1 + 1e-12) and not self.careful:
+            failed = f"\n  step at t = {self.t + dt:.6g} s, dt = {dt:.3g} s failed ({reason} after " \
+                     f"{result.iterations} its)"
+            if not result.converged and ctl.at_dt_min(dt) and not self.careful:
                 self.careful = True                   # the last resort: the same step, Newton damped and let run
                 self.solver.set_careful(True)
-                self.log(f"\n  step at t = {self.t + dt:.6g} s, dt = {dt:.3g} s failed ({reason} after "
-                         f"{result.iterations} its): retrying at dt_min with the l2 line search and no "
-                         "divergence test")
+                self.log(f"{failed}: retrying at dt_min with the l2 line search and no divergence test")
                 continue
-            self.log(f"\n  step at t = {self.t + dt:.6g} s, dt = {dt:.3g} s failed "
-                     f"({reason} after {result.iterations} its): retrying smaller")
+            self.log(f"{failed}: retrying smaller")
             dt = ctl.rejected_for_error(dt, error) if inaccurate else ctl.rejected_step(dt)
         if self.local_error is not None:
             self.local_error.shift(self.dt_prev)

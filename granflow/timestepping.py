@@ -67,13 +67,17 @@ class StepController:
             factor = min(factor if factor < 1.0 else self.growth, self.error_factor(error))
         self.dt = min(self.dt_max, max(self.dt_min, dt * factor))
 
+    def at_dt_min(self, dt: float) -> bool:
+        """dt is the smallest step (up to round-off): a failure there cannot be retried smaller."""
+        return dt <= self.dt_min * (1 + 1e-12)
+
     def too_inaccurate(self, error: Optional[float]) -> bool:
         return error is not None and self.error_tolerance is not None and error > self.error_tolerance
 
     def rejected_for_error(self, dt: float, error: float) -> float:
         """After a step whose error estimate exceeds the tolerance: the smaller step to retry with."""
         self.rejected += 1
-        if dt <= self.dt_min * (1 + 1e-12):
+        if self.at_dt_min(dt):
             raise StepFailure(f"the step's local error {error:.3g} exceeds time.error_tolerance at dt_min = "
                               f"{self.dt_min:g} s")
         self.dt = max(self.dt_min, dt * self.error_factor(error))
@@ -82,7 +86,7 @@ class StepController:
     def rejected_step(self, dt: float) -> float:
         """After a failed step of size dt: the smaller step to retry with, or StepFailure at dt_min."""
         self.rejected += 1
-        if dt <= self.dt_min * (1 + 1e-12):
+        if self.at_dt_min(dt):
             raise StepFailure(f"the step failed at dt_min = {self.dt_min:g} s")
         self.dt = max(self.dt_min, dt * self.cut)
         return self.dt

@@ -31,12 +31,18 @@ def discharge_rate(case, outline) -> float:
     op, g = case.operation, case.physics.gravity
     if op.outlet_mode == "rate":
         return op.outlet_rate
-    b = outline.outlet()[1] - op.beverloo_k * case.material.diameter
+    b = beverloo_width(case, outline)
     if b <= 0:
         raise ValueError("Beverloo: outlet narrower than k d; impose operation.outlet_rate instead")
     if outline.axisymmetric:
         return op.beverloo_C * math.sqrt(g) * b ** 2.5
     return op.beverloo_C * math.sqrt(g) * planar_depth(case) * b ** 1.5
+
+
+def beverloo_width(case, outline) -> float:
+    """D_o - k d (a slot: b - k d): the orifice's width less Beverloo's empty annulus, the width that flows
+    (none where it is <= 0; the case check refuses that)."""
+    return outline.outlet()[1] - case.operation.beverloo_k * case.material.diameter
 
 
 def outflow_velocity(ctx):
