@@ -94,6 +94,7 @@ LEVERS = {
     # MUMPS's scaling of the matrix, recomputed at each factorisation (ICNTL(8) 77, automatic), switched off: the
     # blocks' residuals are already divided by their load scales (solver.py)
     "MUMPS without scaling": (["solver.petsc_options.mat_mumps_icntl_8=0"], {}, 1),
+    "MUMPS (the defaults) beside MUMPS without scaling": ([], {}, 1),         # its timing reference, same load
     "MUMPS BLR 1e-8": (["solver.petsc_options.mat_mumps_icntl_35=2", "solver.petsc_options.mat_mumps_cntl_7=1e-8"],
                        {}, 1),
     # the other sparse direct solvers Debian's PETSc carries, in place of MUMPS
