@@ -69,6 +69,9 @@ LEVERS = {
     "target_iterations 6": (["time.target_iterations=6"], {}, 1),
     "target_iterations 6, dt_max 0.1 s": (["time.target_iterations=6", "time.dt_max=0.1"], {}, 1),
     "stop when sampled": (["operation.stop_when_sampled=true"], {}, 1),     # the silo case's since (SILO_STOP_BEFORE)
+    # Newton from the last state instead of the linear extrapolation of the last two (solver.predictor)
+    "stop when sampled, no predictor": (["operation.stop_when_sampled=true", "solver.predictor=false"], {}, 1),
+    "stop when sampled (the reference of the row after it)": (["operation.stop_when_sampled=true"], {}, 1),
     "quadrature degree 3": (["solver.quadrature_degree=3"], {}, 1),
     "no line search": (["solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
     "MUMPS AMD ordering": (["solver.petsc_options.mat_mumps_icntl_7=0"], {}, 1),
