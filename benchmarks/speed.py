@@ -94,8 +94,7 @@ LEVERS = {
         (["solver.reuse_factorisation=true", "solver.refactor_iterations=10"], {}, 1),
     "divergence_tolerance 1e4": (["solver.divergence_tolerance=1e4"], {}, 1),   # PETSc's, the default to 04eb5f5
     "divergence_tolerance 1e2": (["solver.divergence_tolerance=100"], {}, 1),   # the default since 04eb5f5
-    # MUMPS's scaling of the matrix, recomputed at each factorisation (ICNTL(8) 77, automatic), switched off: the
-    # blocks' residuals are already divided by their load scales (solver.py)
+    # MUMPS's automatic scaling of the matrix (ICNTL(8) 77) switched off
     "MUMPS without scaling": (["solver.petsc_options.mat_mumps_icntl_8=0"], {}, 1),
     "MUMPS (the defaults) beside MUMPS without scaling": ([], {}, 1),         # its timing reference, same load
     "MUMPS BLR 1e-8": (["solver.petsc_options.mat_mumps_icntl_35=2", "solver.petsc_options.mat_mumps_cntl_7=1e-8"],
