@@ -10,11 +10,10 @@ from typing import Dict, Optional
 import numpy as np
 import ufl
 from dolfinx import fem
-from dolfinx.fem import assemble as csr_assembly
 from mpi4py import MPI
-from dolfinx.fem.petsc import (apply_lifting, assemble_matrix, assemble_vector, create_matrix,
-                               create_vector, set_bc)
 from petsc4py import PETSc
+
+from . import fenicsx
 
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -76,21 +75,16 @@ class JacobianMatrix:
         shared = comm.size == 1 if shared_csr is None else shared_csr
         if shared and comm.size > 1:
             raise ValueError("JacobianMatrix: the shared CSR arrays hold one rank's rows only (serial)")
-        self.csr = csr_assembly.create_matrix(a) if shared else None
-        if self.csr is None:
-            self.mat = create_matrix(a)
-        else:
-            n = self.csr.indptr.size - 1
-            self.mat = PETSc.Mat().createAIJWithArrays((n, n), (self.csr.indptr, self.csr.indices, self.csr.data),
-                                                      comm=comm)
+        self.csr = fenicsx.SharedCSR(a, comm) if shared else None
+        self.mat = fenicsx.create_matrix(a) if self.csr is None else self.csr.mat
 
     def assemble(self) -> None:
         if self.csr is None:
             self.mat.zeroEntries()
-            assemble_matrix(self.mat, self.a, bcs=self.bcs)
+            fenicsx.assemble_matrix(self.mat, self.a, self.bcs)
         else:
-            self.csr.set(0.0)
-            csr_assembly.assemble_matrix(self.csr, self.a, bcs=self.bcs)
+            self.csr.zero()
+            self.csr.assemble(self.bcs)
         self.mat.assemble()     # also marks the values as changed, so the next LU refactorises
 
 
@@ -149,9 +143,9 @@ class NonlinearSolver:
         self.L = fem.form(model.F)
         self.a = fem.form(model.J)
         self.bcs = model.bcs
-        self.b = create_vector(self.L)
+        self.b = fenicsx.create_vector(self.L)
         self.jacobian = JacobianMatrix(self.a, self.bcs, model.mesh.comm)
-        self.x = self.w.vector.copy()
+        self.x = fenicsx.petsc_vec(self.w).copy()
         comm = model.mesh.comm
         self.snes = PETSc.SNES().create(comm)
         NonlinearSolver._count += 1
@@ -285,18 +279,19 @@ class NonlinearSolver:
 
     def _update(self, x):
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-        x.copy(self.w.vector)
-        self.w.vector.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        w = fenicsx.petsc_vec(self.w)
+        x.copy(w)
+        w.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         self.model.at_iterate()
 
     def _residual(self, snes, x, b):
         self._update(x)
         with b.localForm() as bl:
             bl.set(0.0)
-        assemble_vector(b, self.L)
-        apply_lifting(b, [self.a], bcs=[self.bcs], x0=[x], scale=-1.0)
+        fenicsx.assemble_vector(b, self.L)
+        fenicsx.apply_lifting(b, self.a, self.bcs, x, alpha=-1.0)
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        set_bc(b, self.bcs, x, -1.0)
+        fenicsx.set_bc(b, self.bcs, x, alpha=-1.0)
 
     def _jacobian(self, snes, x, A, P):
         # SNES evaluates the residual at x first: w (and its iterate copy) already hold x
@@ -311,7 +306,7 @@ class NonlinearSolver:
         # a step's first Newton iteration factorises (reuse_factorisation keeps factors within a step only):
         # a step's solve then depends on its start alone, so a resumed run repeats the uninterrupted one
         self._refactor = True
-        self.w.vector.copy(self.x)
+        fenicsx.petsc_vec(self.w).copy(self.x)
         try:
             self.snes.solve(None, self.x)
         except PETSc.Error:
@@ -343,7 +338,7 @@ class NonlinearSolver:
 
     def residual_hotspot(self) -> Dict[str, object]:
         """Field and position of the largest residual entry at the current state (for failure messages)."""
-        self._residual(self.snes, self.w.vector, self.b)
+        self._residual(self.snes, fenicsx.petsc_vec(self.w), self.b)
         values = self.b.array
         model = self.model
         best = {"field": None, "value": 0.0, "x": None}

@@ -7,6 +7,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
+from granflow import fenicsx
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
 from verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
@@ -78,7 +79,7 @@ def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, si
 def relative_error(model, ys, profile):
     """L2 error of u against the reference profile (interpolated to degree 6)."""
     mesh = model.mesh
-    V = fem.FunctionSpace(mesh, ufl.VectorElement("Lagrange", mesh.ufl_cell(), 6))
+    V = fenicsx.lagrange_space(mesh, 6, vector=True)
     ue = fem.Function(V)
     ue.interpolate(lambda x: np.vstack([np.interp(x[1], ys, profile), np.zeros(x.shape[1])]))
     u = model.extract("u", model.w)

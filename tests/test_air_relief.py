@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
+from granflow import fenicsx
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
 from verification import rectangle_scene, tumbler_case
@@ -42,7 +43,7 @@ def continuity_residual_after_one_newton_step(lagged):
     comm = MPI.COMM_WORLD
 
     def p_norm():
-        solver._residual(solver.snes, model.w.vector, solver.b)
+        solver._residual(solver.snes, fenicsx.petsc_vec(model.w), solver.b)
         local = solver.b.array_r[p_rows]
         return np.sqrt(comm.allreduce(float(local @ local), op=MPI.SUM))
     before = p_norm()

@@ -12,6 +12,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from granflow import fenicsx
 from granflow.physics.model import Model
 from granflow.postprocess.fields import superlevel_area
 from granflow.simulation import Run
@@ -71,7 +72,7 @@ def enclosed_area(phi):
     """Exact area of {phi > 1/2} of the P1 field (the region inside its marching-triangles contour)."""
     V = phi.function_space
     owned = V.mesh.topology.index_map(V.mesh.topology.dim).size_local
-    cells = V.dofmap.list.array.reshape(-1, 3)[:owned]
+    cells = fenicsx.dof_cells(V)[:owned]
     x = V.tabulate_dof_coordinates()[:, :2]
     return MPI.COMM_WORLD.allreduce(superlevel_area(x, cells, phi.x.array, 0.5), op=MPI.SUM)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from granflow import frames
+from granflow import fenicsx, frames
 from granflow.case import load_case
 from granflow.geometry import build_mesh
 from granflow.postprocess.fields import rotation_matrix
@@ -24,7 +24,7 @@ def drum_mesh(tmp_path_factory):
     scene = build_mesh(case, MPI.COMM_SELF, tmp_path_factory.mktemp("mesh"))
     x = scene.mesh.geometry.x[:, :2].copy()
     n = scene.mesh.topology.index_map(2).size_local
-    cells = scene.mesh.geometry.dofmap.array.reshape(-1, 3)[:n]
+    cells = fenicsx.geometry_cells(scene.mesh)[:n]
     return x, cells
 
 

@@ -66,5 +66,9 @@ def check_mesh_size(case) -> int:
 
 
 def build_mesh(case, comm, cache_dir: Optional[Path] = None) -> SceneMesh:
+    import gmsh
+
     cache = Path(cache_dir) if cache_dir is not None else Path("meshes") / case.name
-    return build_scene_mesh(scene_outline(case), case.scene.mesh, cache, case.scene_hash(), comm)
+    # gmsh's version is part of the key: another gmsh meshes the same scene differently (4.8 and 4.13 differ)
+    key = f"{case.scene_hash()}-gmsh{gmsh.__version__}"
+    return build_scene_mesh(scene_outline(case), case.scene.mesh, cache, key, comm)

@@ -155,14 +155,15 @@ def _file_curves(model) -> Dict[str, list]:
 def load_msh(path: Path, comm) -> tuple:
     """Read a .msh on rank 0 and distribute it (dolfinx 0.5.2's read_from_msh is broken)."""
     import gmsh
-    from dolfinx.io import gmshio
+
+    from .. import fenicsx
 
     if comm.rank == 0:
         gmsh.initialize()
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.merge(str(path))
     try:
-        mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=2)
+        mesh, cell_tags, facet_tags = fenicsx.gmsh_to_mesh(gmsh.model, comm, 0, gdim=2)
     finally:
         if comm.rank == 0:
             gmsh.finalize()
@@ -190,12 +191,14 @@ def write_xdmf(scene: SceneMesh, path: Path) -> None:
     """Mesh with cell and facet tags as XDMF (ParaView shows the tag values; names in the .json)."""
     from dolfinx.io import XDMFFile
 
+    from .. import fenicsx
+
     mesh = scene.mesh
     mesh.topology.create_connectivity(mesh.topology.dim - 1, mesh.topology.dim)
     with XDMFFile(mesh.comm, str(path), "w") as xdmf:
         xdmf.write_mesh(mesh)
-        xdmf.write_meshtags(scene.cell_tags)
-        xdmf.write_meshtags(scene.facet_tags)
+        fenicsx.write_meshtags(xdmf, scene.cell_tags, mesh)
+        fenicsx.write_meshtags(xdmf, scene.facet_tags, mesh)
     if mesh.comm.rank == 0:
         names = {"boundaries": BOUNDARY_IDS, "domain": {"domain": DOMAIN_ID}}
         Path(path).with_suffix(".tags.json").write_text(json.dumps(names, indent=2))
@@ -236,8 +239,10 @@ def min_angle(mesh) -> float:
     """Smallest interior angle (degrees) over all triangles, reduced over ranks."""
     from mpi4py import MPI
 
+    from .. import fenicsx
+
     n = mesh.topology.index_map(2).size_local
-    geo = mesh.geometry.dofmap.array.reshape(-1, 3)[:n]
+    geo = fenicsx.geometry_cells(mesh)[:n]
     p = mesh.geometry.x[geo][:, :, :2]
     worst = 180.0
     if n:

@@ -12,17 +12,19 @@ import ufl
 from dolfinx import fem
 from dolfinx.io import XDMFFile
 
+from .. import fenicsx
+
 class FieldWriter:
     def __init__(self, path: Path, mesh, expressions: Dict[str, object], names: List[str]):
         self.mesh = mesh
-        V1 = fem.FunctionSpace(mesh, ("Lagrange", 1))
-        Vv = fem.VectorFunctionSpace(mesh, ("Lagrange", 1))
+        V1 = fenicsx.lagrange_space(mesh, 1)
+        Vv = fenicsx.lagrange_space(mesh, 1, vector=True)
         self.items = []
         for name in names:
             expr = expressions[name]
             V = Vv if len(ufl.shape(expr)) == 1 else V1
             f = fem.Function(V, name=name)
-            self.items.append((f, fem.Expression(expr, V.element.interpolation_points())))
+            self.items.append((f, fenicsx.expression(expr, V)))
         self.file = XDMFFile(mesh.comm, str(path), "w")
         self.file.write_mesh(mesh)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Dict, List, Tuple
 
-import ufl
+from .. import fenicsx
 
 
 @dataclass(frozen=True)
@@ -15,9 +15,8 @@ class FieldSpec:
     degree: int = 1
     vector: bool = False
 
-    def element(self, cell):
-        make = ufl.VectorElement if self.vector else ufl.FiniteElement
-        return make("Lagrange", cell, self.degree)
+    def element(self, mesh):
+        return fenicsx.lagrange(mesh, self.degree, self.vector)
 
 
 class Block:

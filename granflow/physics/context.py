@@ -12,6 +12,7 @@ from dolfinx import mesh as dmesh
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from .. import fenicsx
 from ..case import Case
 from ..geometry.shapes import BOUNDARY_IDS
 from .operators import Operators
@@ -58,7 +59,7 @@ class TimeDerivative:
 class Context:
     case: Case
     mesh: dmesh.Mesh
-    facet_tags: dmesh.MeshTagsMetaClass
+    facet_tags: fenicsx.MeshTags
     ops: Operators
     scales: Scales
     ddt: TimeDerivative

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import ufl
 from dolfinx import fem
-import dolfinx.fem.petsc  # noqa: F401  (fem.petsc)
 from petsc4py import PETSc
+
+from .. import fenicsx
 
 from .. import frames
 from ..geometry.shapes import BOUNDARY_IDS
@@ -63,13 +64,13 @@ class PressureGradientProjection:
 
     def __init__(self, ctx):
         mesh, w = ctx.mesh, ctx.ops.weight
-        V = fem.FunctionSpace(mesh, ufl.VectorElement("Lagrange", mesh.ufl_cell(), 1))
+        V = fenicsx.lagrange_space(mesh, 1, vector=True)
         self.xi = fem.Function(V, name="pressure_gradient_projection")
         psi = ufl.TestFunction(V)
         p_n = ctx.fields.p.prev
         self._load = fem.form(ufl.dot(ufl.grad(p_n), psi) * w * ctx.dx)
         self._mass = fem.form(ufl.dot(ufl.as_vector([1.0] * mesh.geometry.dim), psi) * w * ctx.dx)
-        self._b, self._m = fem.petsc.create_vector(self._load), fem.petsc.create_vector(self._mass)
+        self._b, self._m = fenicsx.create_vector(self._load), fenicsx.create_vector(self._mass)
         self._assemble(self._m, self._mass)
         ctx.time_hooks.append(self.update)
 
@@ -77,12 +78,12 @@ class PressureGradientProjection:
     def _assemble(vec, form):
         with vec.localForm() as local:
             local.set(0.0)
-        fem.petsc.assemble_vector(vec, form)
+        fenicsx.assemble_vector(vec, form)
         vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
 
     def update(self, t: float) -> None:
         self._assemble(self._b, self._load)
-        self.xi.vector.pointwiseDivide(self._b, self._m)
+        fenicsx.petsc_vec(self.xi).pointwiseDivide(self._b, self._m)
         self.xi.x.scatter_forward()
 
 

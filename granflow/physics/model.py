@@ -16,6 +16,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from .. import fenicsx
 from .. import frames
 from .. import stages
 from . import flow
@@ -64,17 +65,14 @@ class Model:
         self.blocks = [b for b in BLOCKS if case.physics[b.name] and not all(f.name in imposed for f in b.fields)]
         specs = [f for b in self.blocks for f in b.field_specs(case)]
         self.fields = [f.name for f in specs]
-        cell = mesh.ufl_cell()
-        elements = [f.element(cell) for f in specs]
-        self.W = fem.FunctionSpace(mesh, elements[0] if len(elements) == 1 else ufl.MixedElement(elements))
+        self.W = fenicsx.function_space(mesh, fenicsx.mixed([f.element(mesh) for f in specs]))
         self.w, self.w_n, self.w_nm1 = (fem.Function(self.W, name=n) for n in ("w", "w_n", "w_nm1"))
         self.index = {f: i for i, f in enumerate(self.fields)}
 
         ops = Operators(mesh, scene.outline.axisymmetric)
         tdim = mesh.topology.dim
         num_cells = mesh.topology.index_map(tdim).size_local
-        from dolfinx.cpp.mesh import h as cell_sizes
-        local_h = cell_sizes(mesh._mesh, tdim, np.arange(num_cells, dtype=np.int32)) if num_cells else [np.inf]
+        local_h = fenicsx.cell_sizes(mesh, np.arange(num_cells, dtype=np.int32)) if num_cells else [np.inf]
         h_min = mesh.comm.allreduce(float(np.min(local_h)), op=MPI.MIN)
         self.time = fem.Constant(mesh, PETSc.ScalarType(0.0))
         self.gravity = fem.Constant(mesh, np.array([0.0, -case.physics.gravity], dtype=PETSc.ScalarType))

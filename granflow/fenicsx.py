@@ -1,0 +1,209 @@
+"""The FEniCSx API across the dolfinx releases granflow runs on: Debian 12's 0.5.2, Debian 13's 0.9 and
+PyPI's 0.10/0.11 wheel (docs/platforms.md).
+
+Every difference between them lives here, detected by what the installed dolfinx has (never by its version
+string); the rest of granflow calls these functions, written in the newest release's shape.
+"""
+from __future__ import annotations
+
+import inspect
+from typing import Sequence
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx import mesh as dmesh
+import dolfinx.fem.petsc as fem_petsc
+from dolfinx.fem import assemble as csr_assembly
+from petsc4py import PETSc
+
+# 0.7 on: elements are basix.ufl's and spaces come from fem.functionspace (0.5: ufl's elements, FunctionSpace)
+BASIX_ELEMENTS = hasattr(fem, "functionspace")
+
+# the Python MeshTags class (0.5: MeshTagsMetaClass), for annotations and isinstance
+MeshTags = getattr(dmesh, "MeshTags", None) or getattr(dmesh, "MeshTagsMetaClass")
+
+
+def _keyword(function, *names: str) -> str:
+    """The first of `names` that `function` takes as a keyword (an argument renamed between releases)."""
+    parameters = inspect.signature(function).parameters
+    for name in names:
+        if name in parameters:
+            return name
+    raise TypeError(f"{function.__module__}.{function.__name__} takes none of {names}")
+
+
+_LIFTING_SCALE = _keyword(fem_petsc.apply_lifting, "alpha", "scale")
+_SET_BC_SCALE = _keyword(fem_petsc.set_bc, "alpha", "scale")
+# 0.10 on: a PETSc vector is made for a function space (before: for a linear form)
+_VECTOR_FROM_SPACE = next(iter(inspect.signature(fem_petsc.create_vector).parameters)) == "V"
+
+
+# -- elements and spaces -------------------------------------------------------------------------------
+def lagrange(mesh, degree: int, vector: bool = False):
+    """The continuous Lagrange element of `degree` on the mesh's cells; `vector`: one component per
+    geometric dimension."""
+    if BASIX_ELEMENTS:
+        import basix.ufl
+        shape = (mesh.geometry.dim,) if vector else None
+        return basix.ufl.element("Lagrange", mesh.basix_cell(), degree, shape=shape)
+    make = ufl.VectorElement if vector else ufl.FiniteElement
+    return make("Lagrange", mesh.ufl_cell(), degree)
+
+
+def mixed(elements: Sequence):
+    """The mixed element of `elements`, in their order (one element is itself)."""
+    if len(elements) == 1:
+        return elements[0]
+    if BASIX_ELEMENTS:
+        import basix.ufl
+        return basix.ufl.mixed_element(list(elements))
+    return ufl.MixedElement(list(elements))
+
+
+def function_space(mesh, element):
+    """The finite element space of `element` (lagrange, mixed) on `mesh`."""
+    return fem.functionspace(mesh, element) if BASIX_ELEMENTS else fem.FunctionSpace(mesh, element)
+
+
+def lagrange_space(mesh, degree: int = 1, vector: bool = False):
+    return function_space(mesh, lagrange(mesh, degree, vector))
+
+
+# -- PETSc objects ----------------------------------------------------------------------------------
+def petsc_vec(function) -> PETSc.Vec:
+    """The PETSc vector that shares a Function's values (owned and ghosts)."""
+    x = function.x
+    return x.petsc_vec if hasattr(x, "petsc_vec") else function.vector
+
+
+def create_vector(L) -> PETSc.Vec:
+    """A ghosted PETSc vector for the compiled linear form L (its test function's space)."""
+    return fem_petsc.create_vector(L.function_spaces[0]) if _VECTOR_FROM_SPACE else fem_petsc.create_vector(L)
+
+
+def create_matrix(a) -> PETSc.Mat:
+    """PETSc's matrix of the compiled bilinear form a (AIJ, distributed as its spaces)."""
+    return fem_petsc.create_matrix(a)
+
+
+def assemble_matrix(A: PETSc.Mat, a, bcs) -> None:
+    """Add a's cell integrals into A; the rows and columns of the strong conditions get 1 on the diagonal."""
+    fem_petsc.assemble_matrix(A, a, bcs=bcs)
+
+
+def assemble_vector(b: PETSc.Vec, L) -> None:
+    """Add L's integrals into b (owned and ghost entries; the caller adds the ghosts to their owners)."""
+    fem_petsc.assemble_vector(b, L)
+
+
+def apply_lifting(b: PETSc.Vec, a, bcs, x0, alpha: float) -> None:
+    """b -= alpha A (g - x0) for each strong condition g (dolfinx's lifting, keyword renamed in 0.6)."""
+    fem_petsc.apply_lifting(b, [a], bcs=[bcs], x0=[x0], **{_LIFTING_SCALE: alpha})
+
+
+def set_bc(b: PETSc.Vec, bcs, x0, alpha: float) -> None:
+    """b = alpha (g - x0) at the owned dofs of the strong conditions."""
+    fem_petsc.set_bc(b, bcs, x0, **{_SET_BC_SCALE: alpha})
+
+
+class SharedCSR:
+    """dolfinx's own CSR matrix of a bilinear form, assembled in serial, and a PETSc SeqAIJ matrix built on
+    its arrays (MatCreateSeqAIJWithArrays: PETSc reads the values where dolfinx writes them, no copy)."""
+
+    def __init__(self, a, comm):
+        self.a = a
+        self.csr = csr_assembly.create_matrix(a)
+        # PETSc's integer type for the structure (0.9's row pointers are int64: a copy, made once); the
+        # values are dolfinx's own array (tests/test_jacobian_matrix.py checks that they stay shared)
+        self._indptr = np.asarray(self.csr.indptr, dtype=PETSc.IntType)
+        self._indices = np.asarray(self.csr.indices, dtype=PETSc.IntType)
+        self._values = self.csr.data
+        n = self._indptr.size - 1
+        self.mat = PETSc.Mat().createAIJWithArrays((n, n), (self._indptr, self._indices, self._values), comm=comm)
+
+    def zero(self) -> None:
+        if hasattr(self.csr, "set_value"):
+            self.csr.set_value(0.0)
+        else:
+            self.csr.set(0.0)
+
+    def assemble(self, bcs) -> None:
+        csr_assembly.assemble_matrix(self.csr, self.a, bcs=bcs)
+
+    def values(self) -> np.ndarray:
+        """The values array PETSc's matrix reads."""
+        return self._values
+
+
+# -- meshes ---------------------------------------------------------------------------------------------
+def cell_sizes(mesh, cells: np.ndarray) -> np.ndarray:
+    """The cells' size h (their longest edge)."""
+    tdim = mesh.topology.dim
+    if hasattr(mesh, "h"):
+        return mesh.h(tdim, cells)
+    from dolfinx.cpp.mesh import h
+    return h(mesh._mesh if hasattr(mesh, "_mesh") else mesh, tdim, cells)
+
+
+def _rows(adjacency) -> np.ndarray:
+    """A dofmap as a 2-D array (one row per cell): 0.9 gives one, 0.5 an AdjacencyList of equal links."""
+    if isinstance(adjacency, np.ndarray):
+        return adjacency
+    offsets = adjacency.offsets
+    width = int(offsets[1] - offsets[0]) if offsets.size > 1 else 0
+    return adjacency.array.reshape(-1, width) if width else adjacency.array.reshape(0, 0)
+
+
+def geometry_cells(mesh) -> np.ndarray:
+    """Each local cell's geometry nodes (indices into mesh.geometry.x), one row per cell."""
+    dofmap = mesh.geometry.dofmap
+    if isinstance(dofmap, (list, tuple)):           # 0.8+ with several coordinate elements: the first
+        dofmap = dofmap[0]
+    return _rows(dofmap)
+
+
+def dof_cells(V) -> np.ndarray:
+    """Each local cell's dofs in V (block indices), one row per cell."""
+    return _rows(V.dofmap.list)
+
+
+def gmsh_to_mesh(model, comm, rank: int, gdim: int):
+    """(mesh, cell tags, facet tags) of the gmsh model held on `rank` (0.10: io.gmsh, returning MeshData)."""
+    try:
+        from dolfinx.io import gmsh as gmsh_io
+    except ImportError:
+        gmsh_io = None
+    if gmsh_io is None or not hasattr(gmsh_io, "model_to_mesh"):
+        from dolfinx.io import gmshio as gmsh_io
+    out = gmsh_io.model_to_mesh(model, comm, rank, gdim=gdim)
+    if hasattr(out, "mesh"):
+        return out.mesh, out.cell_tags, out.facet_tags
+    return out
+
+
+def _takes(function, name: str) -> bool:
+    """`function` has a parameter `name` (False for a C++ binding without a signature, as 0.5's are)."""
+    try:
+        return name in inspect.signature(function).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def write_meshtags(xdmf, tags, mesh) -> None:
+    """Write tags on `mesh`'s geometry to an open XDMFFile (0.9 asks for the geometry)."""
+    if _takes(xdmf.write_meshtags, "x"):
+        xdmf.write_meshtags(tags, mesh.geometry)
+    else:
+        xdmf.write_meshtags(tags)
+
+
+def interpolation_points(V) -> np.ndarray:
+    """The reference points at which V's element interpolates (a method before 0.10, a property since)."""
+    points = V.element.interpolation_points
+    return points() if callable(points) else points
+
+
+def expression(expr, V):
+    """A compiled fem.Expression of `expr` at V's interpolation points (for Function.interpolate)."""
+    return fem.Expression(expr, interpolation_points(V))
