@@ -131,10 +131,6 @@ class SharedCSR:
     def assemble(self, bcs) -> None:
         csr_assembly.assemble_matrix(self.csr, self.a, bcs=bcs)
 
-    def values(self) -> np.ndarray:
-        """The values array PETSc's matrix reads."""
-        return self._values
-
 
 # -- meshes ---------------------------------------------------------------------------------------------
 def cell_sizes(mesh, cells: np.ndarray) -> np.ndarray:
@@ -207,3 +203,38 @@ def interpolation_points(V) -> np.ndarray:
 def expression(expr, V):
     """A compiled fem.Expression of `expr` at V's interpolation points (for Function.interpolate)."""
     return fem.Expression(expr, interpolation_points(V))
+
+
+# -- the releases ----------------------------------------------------------------------------------------
+# the dolfinx releases granflow is tested on (docs/platforms.md): Debian 12's, Debian 13's, PyPI's wheel
+RELEASES = ("0.5", "0.9", "0.11")
+
+
+def release() -> str:
+    import dolfinx
+    return ".".join(dolfinx.__version__.split(".")[:2])
+
+
+def stack() -> str:
+    """One line naming the installed stack (install.sh prints it; summary.json keeps it)."""
+    import dolfinx
+    import gmsh
+    from . import __version__
+    petsc = ".".join(str(v) for v in PETSc.Sys.getVersion())
+    return f"dolfinx {dolfinx.__version__} | PETSc {petsc} | gmsh {gmsh.__version__} | granflow {__version__}"
+
+
+def main() -> int:
+    """`python -m granflow.fenicsx`: print the stack; exit 2 where dolfinx is not a supported release."""
+    import sys
+    line = stack()
+    if release() not in RELEASES:
+        print(f"install.sh: {line}: dolfinx {release()} is not a release granflow supports "
+              f"({', '.join(RELEASES)}; docs/platforms.md)", file=sys.stderr)
+        return 2
+    print(f"install.sh: {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
