@@ -1,5 +1,5 @@
-# granflow on Debian 12: the same install script as the README and CI.
-FROM debian:bookworm
+# granflow on Debian 13 (trixie, the current stable): the same install script as the README and CI.
+FROM debian:trixie
 RUN apt-get update -q && apt-get install -y -q --no-install-recommends sudo ca-certificates && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/granflow
 COPY . .

@@ -6,6 +6,7 @@ string); the rest of granflow calls these functions, written in the newest relea
 """
 from __future__ import annotations
 
+import functools
 import inspect
 from typing import Sequence
 
@@ -105,6 +106,35 @@ def apply_lifting(b: PETSc.Vec, a, bcs, x0, alpha: float) -> None:
 def set_bc(b: PETSc.Vec, bcs, x0, alpha: float) -> None:
     """b = alpha (g - x0) at the owned dofs of the strong conditions."""
     fem_petsc.set_bc(b, bcs, x0, **{_SET_BC_SCALE: alpha})
+
+
+@functools.lru_cache(maxsize=None)
+def petsc_function(name: str):
+    """A function of the PETSc library this process loaded, by its C name (for what petsc4py does not wrap:
+    SNESSetLagPreconditioner, PetscOptionsUsed); None where it cannot be found. The library is the one
+    petsc4py mapped (found in /proc/self/maps: Debian's under PETSC_DIR, the PyPI wheel's inside its package)."""
+    import ctypes
+    import glob
+    import os
+
+    import petsc4py
+    paths = []
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = sorted({line.split()[-1] for line in maps if "libpetsc" in line and ".so" in line})
+    except OSError:
+        pass
+    config = petsc4py.get_config()
+    lib_dir, arch = config.get("PETSC_DIR", ""), config.get("PETSC_ARCH", "")
+    if lib_dir:
+        paths += glob.glob(os.path.join(lib_dir, arch, "lib", "libpetsc*.so*")) + \
+            glob.glob(os.path.join(lib_dir, "lib", "libpetsc*.so*"))
+    for path in paths:
+        try:
+            return getattr(ctypes.CDLL(path), name)
+        except (OSError, AttributeError):
+            continue
+    return None
 
 
 class SharedCSR:

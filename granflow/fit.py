@@ -62,7 +62,7 @@ class Fit:
         check_mesh_size(case)
         self.lo, self.hi = parse_bounds(bounds, case, key)
         for v in (self.lo, self.hi):                          # both ends are valid values of the key
-            load_case(case_file, self.overrides + [f"{key}={v!r}"])
+            load_case(case_file, self.overrides + [f"{key}={float(v)!r}"])
         try:
             self.dx, self.dy, self.source = read_measured(data)
         except (OSError, KeyError, ValueError) as exc:
@@ -83,7 +83,7 @@ class Fit:
 
         comm = MPI.COMM_WORLD
         folder = self.out / f"trial_{len(self.trials) + 1:02d}"
-        case = load_case(self.case_file, self.overrides + [f"{self.key}={value!r}"])
+        case = load_case(self.case_file, self.overrides + [f"{self.key}={float(value)!r}"])
         start = time.time()
         Run(case, folder, quiet=True).execute()
         # rank 0 reads what the run wrote; every rank scores the same numbers, so the search agrees

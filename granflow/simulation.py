@@ -177,7 +177,7 @@ class Run:
             in_bed = lo < -self.omega_tolerance or hi > 1 + self.omega_tolerance
             if in_bed or c_lo < -c_bound or c_hi > 1 + c_bound:
                 worst = self.worst_fines(in_bed)
-                where = (f"; the worst {'omega' if in_bed else 'c'} {worst['value']:.3g} at x = {worst['x']}, "
+                where = (f"; the worst {'omega' if in_bed else 'c'} {worst['value']:.6g} at x = {worst['x']}, "
                          f"phi {worst['phi']:.5g}" if worst["x"] is not None else "")
                 return (f"a fines fraction outside [0, 1] (omega {lo:.3g} to {hi:.3g} in the bed, "
                         f"c {c_lo:.3g} to {c_hi:.3g}{where})")

@@ -3,7 +3,6 @@ or GMRES on the step's last LU factors (solver.reuse_factorisation), every PETSc
 the case (solver.petsc_options)."""
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Dict, Optional
 
@@ -29,31 +28,11 @@ DEFAULT_OPTIONS = {
 REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
 
 
-@functools.lru_cache(maxsize=None)
-def _petsc_function(name: str):
-    """A function of the PETSc library petsc4py loaded, by its C name (for what petsc4py 3.18 does not wrap);
-    None where it cannot be found."""
-    import ctypes
-    import glob
-    import os
-
-    import petsc4py
-    lib_dir = petsc4py.get_config().get("PETSC_DIR", "")
-    arch = petsc4py.get_config().get("PETSC_ARCH", "")
-    for path in glob.glob(os.path.join(lib_dir, arch, "lib", "libpetsc*.so*")) + \
-            glob.glob(os.path.join(lib_dir, "lib", "libpetsc*.so*")):
-        try:
-            return getattr(ctypes.CDLL(path), name)
-        except (OSError, AttributeError):
-            continue
-    return None
-
-
 def _set_lag_preconditioner(snes, lag: int) -> None:
     """SNESSetLagPreconditioner: SNES sets the PC's reuse flag from it after each Jacobian evaluation
     (-2: refactor this once, -1: keep the factors)."""
     import ctypes
-    f = _petsc_function("SNESSetLagPreconditioner")
+    f = fenicsx.petsc_function("SNESSetLagPreconditioner")
     if f is None:
         raise RuntimeError("solver.reuse_factorisation: SNESSetLagPreconditioner not found in the PETSc library")
     int_type = ctypes.c_int64 if np.dtype(PETSc.IntType).itemsize == 8 else ctypes.c_int32
@@ -208,7 +187,7 @@ class NonlinearSolver:
     def unused_user_options(self):
         """The case's solver.petsc_options that PETSc has not read (a misspelled or inapplicable option has
         no effect and PETSc says nothing): ask after a solve, when every object has read its options."""
-        used = _petsc_function("PetscOptionsUsed")
+        used = fenicsx.petsc_function("PetscOptionsUsed")
         if used is None:
             return []
         import ctypes

@@ -153,7 +153,8 @@ def _file_curves(model) -> Dict[str, list]:
 
 
 def load_msh(path: Path, comm) -> tuple:
-    """Read a .msh on rank 0 and distribute it (dolfinx 0.5.2's read_from_msh is broken)."""
+    """Read a .msh on rank 0 with gmsh and distribute it (one path on every release: 0.5.2's read_from_msh is
+    broken)."""
     import gmsh
 
     from .. import fenicsx

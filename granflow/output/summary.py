@@ -33,9 +33,11 @@ def cpu_model() -> Optional[str]:
 
 
 def machine(load_start: float) -> Dict[str, object]:
-    """summary.json's machine: its CPU model, cores, and the load average at the run's start and end."""
+    """summary.json's machine: its CPU model, cores, the load average at the run's start and end, and the
+    software stack (dolfinx, PETSc, gmsh, granflow: timings and answers depend on it)."""
+    from ..fenicsx import stack
     return {"cpu": cpu_model(), "cpus": os.cpu_count(), "load_average_start": load_start,
-            "load_average_end": os.getloadavg()[0]}
+            "load_average_end": os.getloadavg()[0], "platform": stack()}
 
 
 def write_summary(path: Path, rank: int, summary: Dict[str, object]) -> None:

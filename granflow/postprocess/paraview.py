@@ -7,7 +7,8 @@ tumblers, writes fields_lab.xdmf: the same series in the lab frame (the mesh tur
 pointing down, u_lab in lab axes; the vertex coordinates and u_lab of each time are in fields_lab.h5, the
 scalar fields are read from the run's own files).
 
-The HDF5 layout read here is dolfinx 0.5's, named once in postprocess/fields.py: /Mesh/mesh/{geometry,
+The HDF5 layout read here is dolfinx's XDMFFile's (the same on 0.5.2, 0.9 and 0.11), named once in
+postprocess/fields.py: /Mesh/mesh/{geometry,
 topology} and /Function/<name>/<time key> with vertex values (vectors padded to three components).
 """
 from __future__ import annotations

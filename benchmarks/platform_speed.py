@@ -1,0 +1,135 @@
+"""What Debian 13's stack costs against Debian 12's, and what its PETSc opens (not a test).
+
+Each run is made on Debian 12 (dolfinx 0.5.2, PETSc 3.18, MUMPS 5.5, here) and then on Debian 13 (dolfinx 0.9,
+PETSc 3.22, MUMPS 5.7, in the trixie chroot of scripts/debian13.sh), one run at a time on the same machine:
+- the shipped cases, serial, as they stand: the drum's first revolution, the double cone's 60 s, the DEM
+  silo's discharge and the funnel silo to its 18th sample (the ADC's 545 s a platform are left out);
+- the 25-32k-cell windows of benchmarks/speed.py --scaling (the funnel silo on a 1 mm mesh for 2 s, the drum
+  case's solver on a 1.5 mm mesh for 1 s) under `mpirun -n 2`, and on Debian 13 also with MUMPS's parallel
+  analysis and ordering (ICNTL(28) = 2, ICNTL(29) = 1: PT-SCOTCH), which Debian 12's MUMPS cannot do
+  (INFOG(1) = -38); the drum's window serial too, for the speed-up.
+results/platform_speed.{csv,json}: wall and CPU time, cells, steps, rejected steps, Newton iterations, LU
+factorisations, Krylov iterations, and the answer's difference from Debian 12's same run (the last output's
+fields, max |a - b| / max |a| over the fields, matched by vertex; the gmsh versions differ, so the meshes do
+too except where a case names the same cell count).
+
+    .venv/bin/python benchmarks/platform_speed.py [--only LABEL ...] [--collect]
+"""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import OUT, ROOT, run_granflow, write_table  # noqa: E402
+
+DEBIAN13_COPY = "/opt/granflow-debian13/granflow"     # scripts/debian13.sh's copy of the checkout
+PTSCOTCH = ["solver.petsc_options.mat_mumps_icntl_28=2", "solver.petsc_options.mat_mumps_icntl_29=1"]
+DRUM_32K = ["scene.mesh.size=0.0015", "time.end_time=1.0"]
+SILO_25K = ["scene.mesh.size=0.001", "time.end_time=2.0"]
+# label: (case, overrides, ranks, platforms)
+RUNS = {
+    "drum.yaml, one revolution (20.9 s)": ("drum.yaml", ["time.end_time=20.94"], 1, ("debian12", "debian13")),
+    "sdc.yaml, its 60 s": ("sdc.yaml", [], 1, ("debian12", "debian13")),
+    "dem_silo_flat.yaml, its discharge (12 s)": ("dem_silo_flat.yaml", [], 1, ("debian12", "debian13")),
+    "silo_funnel.yaml, to its 18th sample": ("silo_funnel.yaml", [], 1, ("debian12", "debian13")),
+    "drum 1.5 mm (32k cells), 1 s, serial": ("drum.yaml", DRUM_32K, 1, ("debian12", "debian13")),
+    "drum 1.5 mm (32k cells), 1 s, mpirun -n 2": ("drum.yaml", DRUM_32K, 2, ("debian12", "debian13")),
+    "drum 1.5 mm (32k cells), 1 s, mpirun -n 2, PT-SCOTCH ordering": ("drum.yaml", DRUM_32K + PTSCOTCH, 2,
+                                                                     ("debian13",)),
+    "funnel silo 1 mm (25k cells), 2 s, mpirun -n 2": ("silo_funnel.yaml", SILO_25K, 2, ("debian12", "debian13")),
+    "funnel silo 1 mm (25k cells), 2 s, mpirun -n 2, PT-SCOTCH ordering": ("silo_funnel.yaml", SILO_25K + PTSCOTCH, 2,
+                                                                           ("debian13",)),
+}
+FOLDERS = OUT / "platform_speed"
+
+
+def folder_name(label):
+    return "".join(c if c.isalnum() else "_" for c in label).strip("_")
+
+
+def run_debian12(case, sets, ranks, out):
+    run_granflow(ROOT / "cases" / case, out, sets, silent=True, ranks=ranks, env={"OPENBLAS_NUM_THREADS": "1"})
+
+
+def run_debian13(case, sets, ranks, out):
+    """The same command in the chroot's copy of this checkout; its run folder is copied to `out`."""
+    inside = f"benchmarks/results/platform_speed/debian13_run"
+    mpirun = f"mpirun -n {ranks} --allow-run-as-root " if ranks > 1 else ""
+    command = (f"rm -rf {inside} && {mpirun}.venv/bin/python -m granflow.cli run cases/{case} --out {inside} "
+               f"--overwrite --quiet " + " ".join(f"--set {s}" for s in sets) + " > /dev/null")
+    subprocess.run(["bash", str(ROOT / "scripts" / "debian13.sh"), "run", command], check=False)
+    chroot = Path(os.environ.get("GRANFLOW_DEBIAN13_ROOT", "/var/cache/granflow/trixie"))
+    shutil.rmtree(out, ignore_errors=True)
+    shutil.copytree(chroot / DEBIAN13_COPY.lstrip("/") / inside, out)
+
+
+def last_fields_difference(a_dir, b_dir):
+    """max over the fields of max|a - b| / max|a| at the last common output, matched by vertex; None where the
+    meshes differ."""
+    import numpy as np
+    from granflow.postprocess.fields import FieldSeries
+    if not ((a_dir / "fields.h5").is_file() and (b_dir / "fields.h5").is_file()):
+        return None
+    fa, fb = FieldSeries(a_dir), FieldSeries(b_dir)
+    if fa.x.shape != fb.x.shape:
+        return None
+    oa = np.lexsort(np.round(fa.x, 12).T[::-1])
+    ob = np.lexsort(np.round(fb.x, 12).T[::-1])
+    if not np.allclose(fa.x[oa], fb.x[ob], rtol=0, atol=1e-12):
+        return None
+    common = sorted(set(np.round(fa.times, 9)) & set(np.round(fb.times, 9)))
+    if not common:
+        return None
+    ia = list(np.round(fa.times, 9)).index(common[-1])
+    ib = list(np.round(fb.times, 9)).index(common[-1])
+    va, vb = fa.at(ia), fb.at(ib)
+    worst = 0.0
+    for name in va:
+        a, b = va[name][oa], vb[name][ob]
+        scale = float(np.max(np.abs(a)))
+        worst = max(worst, float(np.max(np.abs(a - b))) / scale if scale > 0 else float(np.max(np.abs(b))))
+    return worst
+
+
+def row(label, platform, out, reference):
+    s = json.loads((out / "summary.json").read_text())
+    return {"run": label, "platform": s["machine"]["platform"], "status": s["status"], "ranks": s["ranks"],
+            "cells": s["cells"], "dofs": s["dofs"], "simulated_s": s["time"], "wall_time": s["wall_time"],
+            "cpu_time": s["cpu_time"], "steps": s["steps"], "rejected_steps": s["rejected_steps"],
+            "newton_iterations": s["newton_iterations_total"], "lu_factorisations": s.get("lu_factorisations"),
+            "krylov_iterations": s.get("krylov_iterations"), "cpu": s["machine"]["cpu"],
+            "load_average_start": s["machine"]["load_average_start"],
+            "fields_vs_debian12": last_fields_difference(reference, out) if reference is not None else None,
+            "folder": str(out.relative_to(OUT))}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--only", nargs="+", help="the labels to run (default: all)")
+    ap.add_argument("--collect", action="store_true", help="only tabulate the run folders there are")
+    a = ap.parse_args()
+    for label, (case, sets, ranks, platforms) in RUNS.items():
+        if a.collect or (a.only and label not in a.only):
+            continue
+        for platform in platforms:
+            out = FOLDERS / platform / folder_name(label)
+            (run_debian12 if platform == "debian12" else run_debian13)(case, sets, ranks, out)
+            s = json.loads((out / "summary.json").read_text())
+            print(f"{label:70s} {platform}: {s['wall_time']:.1f} s, {s['steps']} steps, "
+                  f"{s['newton_iterations_total']} Newton, {s.get('lu_factorisations')} LU", flush=True)
+    # the table: every run folder there is (those of earlier invocations too)
+    rows = []
+    for label, (case, sets, ranks, platforms) in RUNS.items():
+        reference = FOLDERS / "debian12" / folder_name(label.replace(", PT-SCOTCH ordering", ""))
+        for platform in platforms:
+            out = FOLDERS / platform / folder_name(label)
+            if (out / "summary.json").is_file():
+                rows.append(row(label, platform, out, reference if reference.is_dir() and reference != out else None))
+    write_table("platform_speed", rows)
+
+if __name__ == "__main__":
+    main()
