@@ -71,6 +71,17 @@ def lagrange_space(mesh, degree: int = 1, vector: bool = False):
     return function_space(mesh, lagrange(mesh, degree, vector))
 
 
+def collapse(subspace):
+    """(the subspace as a space of its own, the indices of its dofs in the parent's local array): 0.11 gives
+    the indices as a list with one array per cell type, of which granflow's meshes have one."""
+    V, dofs = subspace.collapse()
+    if isinstance(dofs, (list, tuple)) and dofs and not np.isscalar(dofs[0]):
+        if len(dofs) != 1:
+            raise ValueError(f"a mesh of {len(dofs)} cell types: granflow's meshes have one")
+        dofs = dofs[0]
+    return V, np.asarray(dofs)
+
+
 # -- PETSc objects ----------------------------------------------------------------------------------
 def petsc_vec(function) -> PETSc.Vec:
     """The PETSc vector that shares a Function's values (owned and ghosts)."""
@@ -183,10 +194,9 @@ def _rows(adjacency) -> np.ndarray:
 
 def geometry_cells(mesh) -> np.ndarray:
     """Each local cell's geometry nodes (indices into mesh.geometry.x), one row per cell."""
-    dofmap = mesh.geometry.dofmap
-    if isinstance(dofmap, (list, tuple)):           # 0.8+ with several coordinate elements: the first
-        dofmap = dofmap[0]
-    return _rows(dofmap)
+    geometry = mesh.geometry
+    # 0.10 on: one dofmap per coordinate element (dofmaps; dofmap deprecated), the first is the mesh's
+    return _rows(geometry.dofmaps[0] if hasattr(geometry, "dofmaps") else geometry.dofmap)
 
 
 def dof_cells(V) -> np.ndarray:

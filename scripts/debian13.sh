@@ -64,9 +64,8 @@ enter() {
   cp -L /etc/resolv.conf "$root/etc/resolv.conf" 2>/dev/null || true
   if [ -e /etc/pip.conf ]; then cp /etc/pip.conf "$root/etc/pip.conf"; fi
   if [ -d /etc/xdg/pip ]; then mkdir -p "$root/etc/xdg/pip" && cp -r /etc/xdg/pip/. "$root/etc/xdg/pip/"; fi
-  if [ -e /etc/ssl/certs/ca-certificates.crt ]; then
-    mkdir -p "$root/etc/ssl/certs" && cp /etc/ssl/certs/ca-certificates.crt "$root/etc/ssl/certs/ca-certificates.crt"
-  fi
+  # the CA bundle beside Debian's (which the chroot's ca-certificates package rewrites); pip is pointed to it
+  if [ -e /etc/ssl/certs/ca-certificates.crt ]; then cp /etc/ssl/certs/ca-certificates.crt "$root/etc/granflow-host-ca.crt"; fi
 }
 
 copy_checkout() {
@@ -86,9 +85,11 @@ inside() {
   # inside DIR CMD: CMD in the chroot's DIR, with a clean environment
   local dir="$1"; shift
   chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    LANG=C.UTF-8 OPENBLAS_NUM_THREADS=1 ${CI:+CI=$CI} bash -c "cd '$dir' && $*"
+    LANG=C.UTF-8 OPENBLAS_NUM_THREADS=1 ${CI:+CI=$CI} ${host_ca:+PIP_CERT=$host_ca} bash -c "cd '$dir' && $*"
 }
 
+host_ca=""
+if [ -e /etc/ssl/certs/ca-certificates.crt ]; then host_ca=/etc/granflow-host-ca.crt; fi
 DEBIAN=/opt/granflow-debian13/granflow
 PYPI=/opt/granflow-pypi/granflow
 # the PyPI stack's smoke tests: a short drum and silo run, `granflow mesh`, `check` and the platform module

@@ -38,8 +38,11 @@ FENICSX_PACKAGES=(
   python3-ufl python3-basix python3-ffcx
   libopenblas0-pthread mpi-default-bin
 )
-# --pypi: Python and venv from Debian, everything else from PyPI (scripts/pypi-requirements.txt)
-PYPI_PACKAGES=(python3 python3-venv python3-pip ca-certificates)
+# --pypi: Python and venv from Debian, everything else from PyPI (scripts/pypi-requirements.txt), but for the
+# system libraries PyPI's gmsh links (OpenGL and X11 for its unused GUI, OpenMP) and the C compiler and Python
+# headers with which ffcx compiles the forms
+PYPI_PACKAGES=(python3 python3-venv python3-pip python3-dev gcc libc6-dev ca-certificates
+  libglu1-mesa libgl1 libxrender1 libxcursor1 libxfixes3 libxext6 libxft2 libfontconfig1 libxinerama1 libx11-6 libgomp1)
 case "$release" in
   "debian bookworm")
     if [ "$pypi" = 1 ]; then

@@ -27,8 +27,12 @@ def test_elements_and_spaces_have_their_dofs(square):
     assert size(p1) == 9                  # the vertices
     assert size(p2v) == 2 * 25            # 5 x 5 nodes, two components
     assert size(taylor_hood) == 59
-    velocity, _ = taylor_hood.sub(0).collapse()
-    assert size(velocity) == 50
+    velocity, u_dofs = fenicsx.collapse(taylor_hood.sub(0))
+    pressure, p_dofs = fenicsx.collapse(taylor_hood.sub(1))
+    assert size(velocity) == 50 and size(pressure) == 9
+    # each subspace's dofs are its own places in the mixed space's array, together all of them once
+    assert u_dofs.ndim == 1 and u_dofs.size == 50 and p_dofs.size == 9
+    assert np.array_equal(np.sort(np.concatenate([u_dofs, p_dofs])), np.arange(59))
     assert fenicsx.mixed([fenicsx.lagrange(square, 1)]) == fenicsx.lagrange(square, 1)
 
 

@@ -95,7 +95,7 @@ class Model:
         for f, value in imposed.items():
             # a value, or (now, previous, older) when the imposed field has a history (split coupling)
             ctx.fields.set(f, Field(*value) if isinstance(value, tuple) else Field(value, value, value))
-        self._collapsed = {f: self.W.sub(i).collapse() if len(self.fields) > 1 else (self.W, None)
+        self._collapsed = {f: fenicsx.collapse(self.W.sub(i)) if len(self.fields) > 1 else (self.W, None)
                            for f, i in self.index.items()}
         self._dofs = {}
         for f, (V, dof_map) in self._collapsed.items():
