@@ -2,7 +2,6 @@
 import csv
 import math
 import os
-import shutil
 import subprocess
 import sys
 
@@ -58,7 +57,8 @@ def run_granflow(case, folder, sets=(), *, quiet=True, silent=False, ranks=1, en
     cmd += ["-m", "granflow.cli", "run", str(case), "--out", str(folder), "--overwrite"]
     cmd += (["--quiet"] if quiet else []) + [a for s in sets for a in ("--set", s)]
     if ranks > 1:
-        cmd = [shutil.which("mpirun"), "-n", str(ranks)] + (["--allow-run-as-root"] if os.geteuid() == 0 else []) + cmd
+        from granflow.fenicsx import mpirun
+        cmd = mpirun(ranks) + cmd
     options = dict(cwd=root, env={**os.environ, **(env or {})}, stdout=subprocess.DEVNULL if silent else None)
     return subprocess.run(cmd, check=False, **options) if wait else subprocess.Popen(cmd, **options)
 

@@ -245,6 +245,27 @@ def expression(expr, V):
     return fem.Expression(expr, interpolation_points(V))
 
 
+# -- MPI ------------------------------------------------------------------------------------------------
+def mpirun(ranks: int):
+    """The command prefix that starts `ranks` processes on the MPI this mpi4py runs on (Debian's Open MPI, or
+    the PyPI stack's MPICH, whose mpirun is in the venv beside the interpreter), one BLAS thread each;
+    None where there is no mpirun."""
+    import os
+    import shutil
+    import sys
+    from pathlib import Path
+
+    from mpi4py import MPI
+    beside = Path(sys.executable).parent / "mpirun"
+    exe = str(beside) if beside.exists() else shutil.which("mpirun")
+    if exe is None:
+        return None
+    if "Open MPI" in MPI.Get_library_version():
+        root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+        return [exe] + root + ["-n", str(ranks), "-x", "OPENBLAS_NUM_THREADS=1", "--oversubscribe"]
+    return [exe, "-n", str(ranks), "-genv", "OPENBLAS_NUM_THREADS", "1"]       # MPICH's Hydra
+
+
 # -- the releases ----------------------------------------------------------------------------------------
 # the dolfinx releases granflow is tested on (docs/platforms.md): Debian 12's, Debian 13's, PyPI's wheel
 RELEASES = ("0.5", "0.9", "0.11")

@@ -98,6 +98,10 @@ tests/test_run_cli.py::test_run_outputs tests/test_silo.py::test_balances_close"
 
 command="${1:-suite}"
 shift || true
+# one use of the chroot at a time (its mounts are undone when a use ends): a second waits for the first
+mkdir -p "$(dirname "$root")"
+exec 9>"$root.lock"
+flock 9
 build
 enter
 case "$command" in

@@ -1,10 +1,12 @@
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+import granflow  # noqa: F401  (MPI before any test module's dolfinx: granflow/__init__.py)
+from granflow import fenicsx
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -12,13 +14,10 @@ GRANFLOW = [sys.executable, "-m", "granflow.cli"]
 
 
 def mpirun(n: int):
-    """The mpirun prefix for n ranks (root needs --allow-run-as-root; one BLAS thread per rank)."""
-    exe = shutil.which("mpirun")
-    if exe is None:
+    """The mpirun prefix for n ranks (granflow.fenicsx.mpirun: Open MPI's or MPICH's)."""
+    cmd = fenicsx.mpirun(n)
+    if cmd is None:
         pytest.skip("no mpirun")
-    cmd = [exe, "-n", str(n), "-x", "OPENBLAS_NUM_THREADS=1", "--oversubscribe"]
-    if os.geteuid() == 0:
-        cmd.insert(1, "--allow-run-as-root")
     return cmd
 
 

@@ -7,6 +7,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
+from granflow import fenicsx
 from granflow.closures import rheology
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
@@ -363,7 +364,7 @@ def solve_mms(n, slip, element="taylor_hood"):
     for name, e in (("u", u_e), ("p", p_e), ("theta", t_e)):
         V = model.space(name)
         f = fem.Function(V)
-        f.interpolate(fem.Expression(e, V.element.interpolation_points()))
+        f.interpolate(fenicsx.expression(e, V))
         for state in (model.w, model.w_n, model.w_nm1):
             model.assign(name, f, state)
     pin_pressure(model, P0)

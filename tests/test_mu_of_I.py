@@ -6,6 +6,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
+from granflow import fenicsx
 from granflow.closures import mu_of_I
 
 from chute import D, JOP, NU, RHO, chute_weight, relative_error, solve_chute
@@ -96,8 +97,7 @@ def test_side_wall_friction_sets_the_stress_ratio():
     mix = model.mixture
     Vp = model.space("p")
     I_h = fem.Function(Vp)
-    I_h.interpolate(fem.Expression(mix.shear * mix.diameter / ufl.sqrt(mix.p_plus / mix.particle_density),
-                                   Vp.element.interpolation_points()))
+    I_h.interpolate(fenicsx.expression(mix.shear * mix.diameter / ufl.sqrt(mix.p_plus / mix.particle_density), Vp))
     coords = Vp.tabulate_dof_coordinates()
     for frac in (0.25, 0.5, 0.75):
         y = frac * h

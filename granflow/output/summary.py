@@ -32,12 +32,24 @@ def cpu_model() -> Optional[str]:
     return None
 
 
+def os_name() -> Optional[str]:
+    """The operating system's name (/etc/os-release's PRETTY_NAME), or None where it is not readable."""
+    try:
+        with open("/etc/os-release") as f:
+            for line in f:
+                if line.startswith("PRETTY_NAME="):
+                    return line.split("=", 1)[1].strip().strip('"')
+    except OSError:
+        pass
+    return None
+
+
 def machine(load_start: float) -> Dict[str, object]:
     """summary.json's machine: its CPU model, cores, the load average at the run's start and end, and the
-    software stack (dolfinx, PETSc, gmsh, granflow: timings and answers depend on it)."""
+    operating system and the software stack (dolfinx, PETSc, gmsh, granflow: timings and answers depend on it)."""
     from ..fenicsx import stack
     return {"cpu": cpu_model(), "cpus": os.cpu_count(), "load_average_start": load_start,
-            "load_average_end": os.getloadavg()[0], "platform": stack()}
+            "load_average_end": os.getloadavg()[0], "os": os_name(), "platform": stack()}
 
 
 def write_summary(path: Path, rank: int, summary: Dict[str, object]) -> None:
