@@ -92,9 +92,10 @@ host_ca=""
 if [ -e /etc/ssl/certs/ca-certificates.crt ]; then host_ca=/etc/granflow-host-ca.crt; fi
 DEBIAN=/opt/granflow-debian13/granflow
 PYPI=/opt/granflow-pypi/granflow
-# the PyPI stack's smoke tests: a short drum and silo run, `granflow mesh`, `check` and the platform module
+# the PyPI stack's smoke tests: a short drum and silo run, the drum on 2 ranks, `granflow mesh`, `check`, fenicsx.py
 SMOKE="tests/test_platform.py tests/test_cli_mesh.py tests/test_case_schema.py::test_shipped_case_checks \
-tests/test_run_cli.py::test_run_outputs tests/test_silo.py::test_balances_close"
+tests/test_run_cli.py::test_run_outputs tests/test_run_cli.py::test_serial_and_two_ranks_agree \
+tests/test_silo.py::test_balances_close"
 
 command="${1:-suite}"
 shift || true
@@ -110,7 +111,7 @@ case "$command" in
     inside "$DEBIAN" "bash scripts/install.sh && .venv/bin/python -m pytest -q -p no:cacheprovider $*" ;;
   pypi)
     copy_checkout "$PYPI"
-    inside "$PYPI" "bash scripts/install.sh --pypi && .venv/bin/python -m pytest -q -p no:cacheprovider -m 'not mpi and not slow' $SMOKE $*" ;;
+    inside "$PYPI" "bash scripts/install.sh --pypi && .venv/bin/python -m pytest -q -p no:cacheprovider -m 'not slow' $SMOKE $*" ;;
   run)
     copy_checkout "$DEBIAN"
     inside "$DEBIAN" "bash scripts/install.sh >/dev/null && $*" ;;
