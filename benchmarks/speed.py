@@ -398,8 +398,9 @@ def readme_table(readme):
             for r in sorted((r for r in table("speed_full") if (r["scene"], r["lever"]) in shown),
                             key=lambda r: order.index((r["scene"], r["lever"])))]
     # the shipped cases' serial runs on both platforms, side by side (benchmarks/platform_speed.py)
-    runs += [(f"{r['run']}, beside the other platform's", dict(r, newton_total=r["newton_iterations"]),
-              OUT / r["folder"]) for r in table("platform_speed") if r["ranks"] == 1 and "cells)" not in r["run"]]
+    if (OUT / "platform_speed.json").is_file():
+        runs += [(f"{r['run']}, beside the other platform's", dict(r, newton_total=r["newton_iterations"]),
+                  OUT / r["folder"]) for r in table("platform_speed") if r["ranks"] == 1 and "cells)" not in r["run"]]
     lines = ["| run | cells | wall time | CPU time | steps (rejected) | Newton iterations | machine | platform |",
              "|---|---|---|---|---|---|---|---|"]
     for what, r, folder in runs:
