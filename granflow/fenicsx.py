@@ -156,7 +156,7 @@ class SharedCSR:
         self.a = a
         self.csr = csr_assembly.create_matrix(a)
         # PETSc's integer type for the structure (0.9's row pointers are int64: a copy, made once); the
-        # values are dolfinx's own array (tests/test_jacobian_matrix.py checks that they stay shared)
+        # values are dolfinx's own array (tests/test_platform.py checks that they stay shared)
         self._indptr = np.asarray(self.csr.indptr, dtype=PETSc.IntType)
         self._indices = np.asarray(self.csr.indices, dtype=PETSc.IntType)
         self._values = self.csr.data
