@@ -73,7 +73,7 @@ copy_checkout() {
   local dest="$root$1"
   mkdir -p "$dest"
   find "$dest" -mindepth 1 -maxdepth 1 ! -name .venv -exec rm -rf {} +
-  (cd "$here" && git ls-files -z -co --exclude-standard | tar --null -T - -cf -) | tar -C "$dest" -xf -
+  (cd "$here" && git ls-files -z -co --exclude-standard -- . ':!:.venv' | tar --null -T - -cf -) | tar -C "$dest" -xf -
   # ../shared beside the checkout (the DEM reference data some benchmarks read)
   if [ -d "$here/../shared" ]; then
     rm -rf "$(dirname "$dest")/shared"
