@@ -4,8 +4,8 @@ Each run is made on Debian 12 (dolfinx 0.5.2, PETSc 3.18, MUMPS 5.5, here) and t
 PETSc 3.22, MUMPS 5.7, in the trixie chroot of scripts/debian13.sh), one run at a time on the same machine:
 - the shipped cases, serial, as they stand: the drum's first revolution, the double cone's 60 s, the DEM
   silo's discharge and the funnel silo to its 18th sample (the ADC's 545 s a platform are left out);
-- the 25-32k-cell windows of benchmarks/speed.py --scaling (the funnel silo on a 1 mm mesh for 2 s, the drum
-  case's solver on a 1.5 mm mesh for 1 s) under `mpirun -n 2`, and on Debian 13 also with MUMPS's parallel
+- the 25-32k-cell meshes of benchmarks/speed.py --scaling (the funnel silo on a 1 mm mesh for its first 0.5 s,
+  the drum case's solver on a 1.5 mm mesh for 1 s) under `mpirun -n 2`, and on Debian 13 also with MUMPS's parallel
   analysis and ordering (ICNTL(28) = 2, ICNTL(29) = 1: PT-SCOTCH), which Debian 12's MUMPS cannot do
   (INFOG(1) = -38); the drum's window serial too, for the speed-up.
 results/platform_speed.{csv,json}: wall and CPU time, cells, steps, rejected steps, Newton iterations, LU
@@ -29,7 +29,7 @@ from _results import OUT, ROOT, run_granflow, write_table  # noqa: E402
 DEBIAN13_COPY = "/opt/granflow-debian13/granflow"     # scripts/debian13.sh's copy of the checkout
 PTSCOTCH = ["solver.petsc_options.mat_mumps_icntl_28=2", "solver.petsc_options.mat_mumps_icntl_29=1"]
 DRUM_32K = ["scene.mesh.size=0.0015", "time.end_time=1.0"]
-SILO_25K = ["scene.mesh.size=0.001", "time.end_time=2.0"]
+SILO_25K = ["scene.mesh.size=0.001", "time.end_time=0.5"]
 # label: (case, overrides, ranks, platforms)
 RUNS = {
     "drum.yaml, one revolution (20.9 s)": ("drum.yaml", ["time.end_time=20.94"], 1, ("debian12", "debian13")),
@@ -40,8 +40,8 @@ RUNS = {
     "drum 1.5 mm (32k cells), 1 s, mpirun -n 2": ("drum.yaml", DRUM_32K, 2, ("debian12", "debian13")),
     "drum 1.5 mm (32k cells), 1 s, mpirun -n 2, PT-SCOTCH ordering": ("drum.yaml", DRUM_32K + PTSCOTCH, 2,
                                                                      ("debian13",)),
-    "funnel silo 1 mm (25k cells), 2 s, mpirun -n 2": ("silo_funnel.yaml", SILO_25K, 2, ("debian12", "debian13")),
-    "funnel silo 1 mm (25k cells), 2 s, mpirun -n 2, PT-SCOTCH ordering": ("silo_funnel.yaml", SILO_25K + PTSCOTCH, 2,
+    "funnel silo 1 mm (25k cells), 0.5 s, mpirun -n 2": ("silo_funnel.yaml", SILO_25K, 2, ("debian12", "debian13")),
+    "funnel silo 1 mm (25k cells), 0.5 s, mpirun -n 2, PT-SCOTCH ordering": ("silo_funnel.yaml", SILO_25K + PTSCOTCH, 2,
                                                                            ("debian13",)),
 }
 FOLDERS = OUT / "platform_speed"
