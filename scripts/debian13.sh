@@ -4,6 +4,7 @@
 #   bash scripts/debian13.sh suite       this checkout's files copied in; install.sh, then the README's test command
 #   bash scripts/debian13.sh pypi        the same copy with install.sh --pypi (dolfinx 0.11), then the smoke tests
 #   bash scripts/debian13.sh run CMD...  CMD in the Debian install's copy (e.g. a benchmark), from its folder
+#   bash scripts/debian13.sh pypi-run CMD...  CMD in the --pypi install's copy
 #
 # The chroot is made once with debootstrap (minbase, from the machine's own Debian mirror; ~1-7 min) under
 # $GRANFLOW_DEBIAN13_ROOT (default /var/cache/granflow/trixie) and reused while it is complete (a marker file
@@ -115,7 +116,10 @@ case "$command" in
   run)
     copy_checkout "$DEBIAN"
     inside "$DEBIAN" "bash scripts/install.sh >/dev/null && $*" ;;
+  pypi-run)
+    copy_checkout "$PYPI"
+    inside "$PYPI" "bash scripts/install.sh --pypi >/dev/null && $*" ;;
   *)
-    echo "debian13.sh: unknown command '$command' (suite, pypi, run)" >&2
+    echo "debian13.sh: unknown command '$command' (suite, pypi, run, pypi-run)" >&2
     exit 2 ;;
 esac
