@@ -2,18 +2,20 @@
 
 Each run is made on Debian 12 (dolfinx 0.5.2, PETSc 3.18, MUMPS 5.5, here) and then on Debian 13 (dolfinx 0.9,
 PETSc 3.22, MUMPS 5.7, in the trixie chroot of scripts/debian13.sh), one run at a time on the same machine:
-- the shipped cases, serial, as they stand: the drum's first revolution, the double cone's 60 s, the DEM
-  silo's discharge and the funnel silo to its 18th sample (the ADC's 545 s a platform are left out);
-- the 25-32k-cell meshes of benchmarks/speed.py --scaling (the funnel silo on a 1 mm mesh for its first 0.5 s,
-  the drum case's solver on a 1.5 mm mesh for 1 s) under `mpirun -n 2`, and on Debian 13 also with MUMPS's parallel
-  analysis and ordering (ICNTL(28) = 2, ICNTL(29) = 1: PT-SCOTCH), which Debian 12's MUMPS cannot do
-  (INFOG(1) = -38); the drum's window serial too, for the speed-up.
+- the shipped cases, serial, as they stand: the drum's first revolution, the double cone's 60 s and the DEM
+  silo's discharge (the funnel silo's ~500 s and the ADC's ~900 s a platform on this machine are left out);
+- the 25-32k-cell meshes of benchmarks/speed.py --scaling (the funnel silo on a 1 mm mesh for its first
+  0.5 s, the drum case's solver on a 1.5 mm mesh for 1 s) under `mpirun -n 2`, and on Debian 13 also with
+  MUMPS's parallel analysis and ordering (ICNTL(28) = 2, ICNTL(29) = 1: PT-SCOTCH); the drum's window serial
+  too, for the speed-up. The drum's rows also on PyPI's dolfinx 0.11 wheel (PETSc 3.25, whose MUMPS has
+  PT-SCOTCH; scripts/debian13.sh pypi-run), where Debian's MUMPS (5.5 and 5.7, built with PORD alone) stops
+  with INFOG(1) = -38.
 results/platform_speed.{csv,json}: wall and CPU time, cells, steps, rejected steps, Newton iterations, LU
 factorisations, Krylov iterations, and the answer's difference from Debian 12's same run (the last output's
 fields, max |a - b| / max |a| over the fields, matched by vertex; the gmsh versions differ, so the meshes do
 too except where a case names the same cell count).
 
-    .venv/bin/python benchmarks/platform_speed.py [--only LABEL ...] [--collect]
+    .venv/bin/python benchmarks/platform_speed.py [--only LABEL ...] [--platforms debian12 debian13 pypi] [--collect]
 """
 import argparse
 import json
@@ -37,7 +39,6 @@ RUNS = {
     "drum.yaml, one revolution (20.9 s)": ("drum.yaml", ["time.end_time=20.94"], 1, ("debian12", "debian13")),
     "sdc.yaml, its 60 s": ("sdc.yaml", [], 1, ("debian12", "debian13")),
     "dem_silo_flat.yaml, its discharge (12 s)": ("dem_silo_flat.yaml", [], 1, ("debian12", "debian13")),
-    "silo_funnel.yaml, to its 18th sample": ("silo_funnel.yaml", [], 1, ("debian12", "debian13")),
     "drum 1.5 mm (32k cells), 1 s, serial": ("drum.yaml", DRUM_32K, 1, ("debian12", "debian13", "pypi")),
     "drum 1.5 mm (32k cells), 1 s, mpirun -n 2": ("drum.yaml", DRUM_32K, 2, ("debian12", "debian13", "pypi")),
     "drum 1.5 mm (32k cells), 1 s, mpirun -n 2, PT-SCOTCH ordering": ("drum.yaml", DRUM_32K + PTSCOTCH, 2,
