@@ -105,7 +105,7 @@ def row(label, platform, out, reference):
     return {"run": label, "platform_key": platform, "platform": s["machine"]["platform"], "status": s["status"],
             "ranks": s["ranks"],
             "cells": s["cells"], "dofs": s["dofs"], "simulated_s": s["time"], "wall_time": s["wall_time"],
-            "cpu_time": s["cpu_time"], "steps": s["steps"], "rejected_steps": s["rejected_steps"],
+            "cpu_time": s["cpu_time"], "message": s["message"], "steps": s["steps"], "rejected_steps": s["rejected_steps"],
             "newton_iterations": s["newton_iterations_total"], "lu_factorisations": s.get("lu_factorisations"),
             "krylov_iterations": s.get("krylov_iterations"), "cpu": s["machine"]["cpu"],
             "load_average_start": s["machine"]["load_average_start"],
@@ -148,6 +148,9 @@ def doc_section(rows):
             against = "—" if base is None or base is r else \
                 f"{r['wall_time'] / base['wall_time']:.2f}× {PLATFORM_NAMES[base['platform_key']]}'s" + \
                 (" without PT-SCOTCH" if base["run"] != label else "")
+            if r["status"] != "completed":
+                against = "— (" + r["message"].split(" (MUMPS ")[-1].split(":")[0].replace("INFOG", "MUMPS INFOG") + ")" \
+                    if "INFOG" in r["message"] else "—"
             diff = r["fields_vs_debian12"]
             lines.append(f"| {label} | {PLATFORM_NAMES[key]} | {r['status']} | {r['wall_time']:.0f} s | "
                          f"{r['cpu_time']:.0f} s | {r['cells']} | {r['steps']} ({r['rejected_steps']}) | "
