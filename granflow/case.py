@@ -235,6 +235,43 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     return resolve(raw, source)
 
 
+# What a resumed run may change: when it ends, what it writes and when it stops. Everything else (the scene,
+# the material, the physics, the solver, the steps) stays as the checkpoint was computed with.
+CONTINUATION_KEYS = ("time.end_time", "output.", "operation.stop_fraction", "operation.stop_when_sampled",
+                     "operation.stall_fraction", "operation.stall_window")
+
+
+def _flat(d: Dict[str, Any], prefix: str = "") -> Dict[str, Any]:
+    out: Dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def resume_case(run_dir: str | Path, case_file: Optional[str | Path] = None, overrides: Iterable[str] = ()) -> Case:
+    """The case a resumed run continues: the run folder's case.yaml (the case as it was run, its overrides
+    included), or `case_file`, with `overrides`. A CaseError where it changes anything outside
+    CONTINUATION_KEYS, naming each such key with its value in the run and the new one."""
+    saved = Path(run_dir) / "case.yaml"
+    if not saved.is_file():
+        raise CaseError(str(run_dir), "", "nothing to resume: no checkpoint and no case.yaml (not a granflow run "
+                        "folder)")
+    ran = load_case(saved)
+    case = load_case(case_file if case_file is not None else saved, overrides)
+    before, after = _flat(ran.to_dict()), _flat(case.to_dict())
+    changed = [k for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)
+               and not any(k == c or (c.endswith(".") and k.startswith(c)) for c in CONTINUATION_KEYS)]
+    if changed:
+        listed = "; ".join(f"{k} {before.get(k)!r} in the run, {after.get(k)!r} now" for k in changed)
+        raise CaseError(case.source, changed[0], f"a resume continues the run as it was started and may change "
+                        f"only {', '.join(CONTINUATION_KEYS)}; this changes {listed}. Start a new run (--out) "
+                        "for that")
+    return case
+
+
 def apply_overrides(raw: Dict[str, Any], overrides: Iterable[str], source: str) -> None:
     """Apply `--set key.path=value` overrides in place; values are parsed as YAML scalars."""
     for item in overrides:

@@ -24,9 +24,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"granflow {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
-    def with_case(name: str, help_: str) -> argparse.ArgumentParser:
+    def with_case(name: str, help_: str, optional: bool = False) -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_, description=help_)
-        sp.add_argument("case", help="case YAML file")
+        if optional:
+            sp.add_argument("case", nargs="?", default=None,
+                            help="case YAML file (with --resume: the run folder's case.yaml unless given)")
+        else:
+            sp.add_argument("case", help="case YAML file")
         sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                         help="override a case value (repeatable), e.g. --set scene.mesh.size=0.01")
         return sp
@@ -34,9 +38,12 @@ def _parser() -> argparse.ArgumentParser:
     with_case("check", "validate a case and print it resolved, defaults filled in")
     sp = with_case("mesh", "build the scene mesh, write .msh and XDMF (with tags), report its measures")
     sp.add_argument("--out", default=None, help="output folder (default meshes/<case name>/)")
-    sp = with_case("run", "run the case: fields.xdmf, summary.json, steps.csv, checkpoints in the run folder")
+    sp = with_case("run", "run the case: fields.xdmf, summary.json, steps.csv, checkpoints in the run folder",
+                   optional=True)
     sp.add_argument("--out", default=None, help="run folder (default runs/<case name>/)")
-    sp.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue from RUN_DIR's checkpoint")
+    sp.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue from RUN_DIR's checkpoint, with "
+                    "the case it was run with (a case file or --set may change only the end time, the outputs and "
+                    "the stop settings)")
     sp.add_argument("--overwrite", action="store_true", help="replace the run in the folder (only the files "
                     "granflow wrote are removed); without it a folder that holds a run is refused")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
@@ -103,6 +110,11 @@ def main(argv: Optional[List[str]] = None) -> int:
             from .fit import Fit
             fit = Fit(args.case, Path(args.data), args.param, args.bounds, args.overrides,
                       Path(args.out) if args.out else None, args.max_trials, args.xtol)
+        elif args.command == "run" and args.resume:
+            from .case import resume_case
+            case = resume_case(args.resume, args.case, args.overrides)
+        elif args.case is None:
+            raise CaseError("granflow run", "CASE", "a case file is needed, or --resume RUN_DIR to continue a run")
         else:
             case = load_case(args.case, args.overrides)
             if args.command in ("mesh", "run"):
@@ -174,8 +186,13 @@ def _run(case, args) -> int:
         if comm.rank == 0 and (run_dir / "summary.json").is_file():
             if (run_dir / "fields.h5").is_file():
                 from . import frames
+                from .postprocess.fields import FieldSeries
                 from .postprocess.paraview import write_views
                 write_views(run_dir, frames.solved_rotation_speed(case) if case.is_tumbler else None)
+                lost = FieldSeries(run_dir).lost
+                if lost:
+                    print(f"granflow: warning: {', '.join(p.name for p in lost)} cannot be read (a run killed while "
+                          "writing it): its outputs are lost; fields.xdmf holds every other output", file=sys.stderr)
                 if case.is_tumbler:
                     _report(run_dir)       # a failed run's report covers the times it reached, and says so
             if case.is_silo and (run_dir / "outlet.csv").is_file():

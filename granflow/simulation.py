@@ -6,6 +6,7 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 """
 from __future__ import annotations
 
+import collections
 import math
 import os
 import sys
@@ -36,6 +37,7 @@ from .timestepping import StepController, StepFailure, finished
 
 
 PROGRESS_SECONDS = 10.0                # between progress lines when the output is not a terminal
+ETA_STEPS = 20                         # the ETA is the pace of this part of the run over its last this many steps
 
 
 def output_expressions(model, names):
@@ -61,6 +63,7 @@ class Run:
         self.wall0 = wallclock.time()
         self.load0 = os.getloadavg()[0]          # what else the machine ran (the summary's cost context)
         self._last_progress = -math.inf
+        self._pace = collections.deque(maxlen=ETA_STEPS + 1)   # (wall, t, fraction discharged) after each step
         self.model = model if model is not None else Model(case, build_mesh(case, comm, mesh_cache))
         self.scene = self.model.scene
         if case.solver.coupling == "split" and "fines" in self.model.fields and len(self.model.fields) > 1:
@@ -213,10 +216,12 @@ class Run:
                               self.max_speed, m.ctx.h_min, self.log, case.solver.max_acceleration)
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
         counted_before = {}                   # the linear solves' counts of the run before a resume
+        cost_before = {"wall_time": 0.0, "cpu_time": 0.0}   # the parts before a resume, to their checkpoint
         if state is not None:
             stepper.restore(state)
             volume0 = state["volume0"]
             counted_before = state.get("linear_counts", {})
+            cost_before = state.get("cost", cost_before)
             m.w_n.x.scatter_forward()
             m.w_nm1.x.scatter_forward()
             m.w.x.array[:] = m.w_n.x.array
@@ -243,9 +248,15 @@ class Run:
         def linear_counts():
             return {k: v + counted_before.get(k, 0) for k, v in self.solver.linear_counts().items()}
 
+        def cost():
+            """Wall and CPU time (every rank's, summed) of the whole run: this part's and, after a resume, the
+            earlier parts' up to the checkpoint it resumed from (what came after that is computed again)."""
+            return {"wall_time": cost_before["wall_time"] + wallclock.time() - self.wall0,
+                    "cpu_time": cost_before["cpu_time"] + self.comm.allreduce(wallclock.process_time(), op=MPI.SUM)}
+
         def save_checkpoint():
             parts = [stepper.state(), fields.state(), statistics.state(), {"volume0": volume0},
-                     {"linear_counts": linear_counts()}]
+                     {"linear_counts": linear_counts()}, {"cost": cost()}]
             parts += [monitor.state() for monitor in (discharge, feed) if monitor is not None]
             checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {k: v for p in parts for k, v in p.items()})
 
@@ -308,8 +319,7 @@ class Run:
         summary = {
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
             "end_time": t_end,
-            "wall_time": wallclock.time() - self.wall0,
-            "cpu_time": self.comm.allreduce(wallclock.process_time(), op=MPI.SUM),   # every rank's, summed
+            **cost(),
             "machine": machine(self.load0),
             "cells": self.cells, "dofs": self.dofs,
             "ranks": self.comm.size, "blocks": [b.name for b in m.blocks], "steps": step,
@@ -338,35 +348,47 @@ class Run:
             summary.update(statistics.fines_summary())
         write_summary(self.run_dir / "summary.json", rank, summary)
         if status == "interrupted":
-            self.log(f"granflow: {message}; checkpoint written. Continue with: granflow run {case.source} "
-                     f"--resume {self.run_dir}", error=True)
+            self.log(f"granflow: {message}; checkpoint written. Continue with: granflow run --resume {self.run_dir}",
+                     error=True)
             return 128 + signals.shared
         if status != "completed":
             self.log(f"granflow: run failed: {message}. Last good state: {self.run_dir / 'checkpoint'}", error=True)
             return 3
         return 0
 
+    def _eta(self, t_end: float):
+        """Seconds to the end: the simulated time left at the pace of the last ETA_STEPS steps of this part of
+        the run (not its setup, nor a part before a resume); for a silo the sooner of that and the stop
+        fraction at the discharge rate over those steps. None until those steps are there."""
+        if len(self._pace) <= ETA_STEPS:
+            return None
+        (w0, t0, d0), (w1, t1, d1) = self._pace[0], self._pace[-1]
+        if not (w1 > w0 and t1 > t0):
+            return None
+        eta = (t_end - t1) * (w1 - w0) / (t1 - t0)
+        if d1 is not None and d0 is not None and d1 > d0:
+            eta = min(eta, max(self.case.operation.stop_fraction - d1, 0.0) * (w1 - w0) / (d1 - d0))
+        return eta
+
     def _progress(self, t, t_end, dt, its, step, discharged=None):
         """The progress line: rewritten in place on a terminal, a full line every PROGRESS_SECONDS when the
-        output is a file or pipe. A silo's line shows the fraction discharged, and its ETA is the sooner of
-        the end time's and the stop fraction's (from the discharge rate so far)."""
+        output is a file or pipe. A silo's line shows the fraction discharged; the ETA is _eta's ("—" until
+        it can be estimated)."""
         if self.quiet or self.comm.rank != 0:
             return
         now = wallclock.time()
+        self._pace.append((now, t, discharged))
         tty = sys.stdout.isatty()
         if not tty and now - self._last_progress < PROGRESS_SECONDS:
             return
         self._last_progress = now
         elapsed = now - self.wall0
-        eta = elapsed / max(t, 1e-30) * (t_end - t)
+        eta = self._eta(t_end)
         text = f"t = {t:9.4f} / {t_end:g} s  dt = {dt:8.2e} s  Newton {its:2d}  step {step:6d}"
         if self.model.schedule.names not in (["discharge"], ["rotation"]):
             text += f"  {self.model.schedule.stage_at(t):9s}"
         if discharged is not None:
-            target = self.case.operation.stop_fraction
-            if discharged > 0:
-                eta = min(eta, elapsed / discharged * max(target - discharged, 0.0))
             text += f"  discharged {100 * discharged:5.1f} %"
-        text += f"  wall {elapsed:7.1f} s  ETA {eta:7.0f} s"
+        text += f"  wall {elapsed:7.1f} s  ETA " + ("      —" if eta is None else f"{eta:7.0f} s")
         sys.stdout.write(("\r" + text + " ") if tty else (text + "\n"))
         sys.stdout.flush()

@@ -4,7 +4,11 @@ import json
 import os
 import subprocess
 
+import numpy as np
+
 from conftest import CASES, run_cli
+
+from granflow.case import load_case
 from test_run_cli import COARSE_DRUM, drum_run
 
 
@@ -97,6 +101,84 @@ def test_ctrl_c_ends_the_step_cleanly_and_the_run_resumes(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 
 
+def test_a_run_killed_by_sigkill_keeps_its_fields_and_resumes_to_every_output(tmp_path):
+    """SIGKILL gives the run no chance to close anything: every output written before the kill stays
+    readable (the field file is closed between outputs), and the resumed run ends with the whole series.
+    The kill comes just after the first checkpoint (step 50, t = 0.5 s, written after that step's output),
+    well before the next output (t = 0.75 s), so it never lands in a write."""
+    import signal
+    import sys
+    import time
+
+    from granflow.postprocess.fields import FieldSeries
+
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES / "drum.yaml"), "--out", str(out),
+           "--set", "time.end_time=5"] + [str(a) for a in COARSE_DRUM] + ["--set", "output.interval=0.25"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    deadline = time.time() + 300
+    while time.time() < deadline and not (out / "checkpoint" / "state.json").is_file():
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    killed = FieldSeries(out)
+    assert not killed.lost and len(killed.times) == 3, killed.times     # 0, 0.25 and 0.5 s
+    for i in range(len(killed.times)):
+        assert all(np.all(np.isfinite(v)) for v in killed.at(i).values())
+    run_cli(["run", "--resume", out, "--set", "time.end_time=1.0", "--quiet"], cwd=tmp_path)
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+    whole = FieldSeries(out)
+    np.testing.assert_allclose(whole.times, np.arange(5) * 0.25, atol=1e-9)
+    assert len(_grids(out / "fields.xdmf")) == 5          # ParaView's file: every output, once
+
+
+def _folder_bytes(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_the_printed_resume_command_continues_the_run_as_it_was_started(tmp_path):
+    """An interrupted run started with --set overrides prints `granflow run --resume DIR`; that command, with
+    no case and no --set, continues with the overrides it was started with (its case.yaml), and may change
+    the end time; a change of anything else, or another case, is refused naming the keys, and leaves the
+    folder byte for byte as it was."""
+    import signal
+
+    proc, text, out = _interrupt(tmp_path, "int", signal.SIGINT)
+    assert proc.returncode == 130 and f"granflow run --resume {out}" in text, text
+    before = _folder_bytes(out)
+    for refused, keys in ((["--set", "material.density=3000"], ["material.density"]),
+                          (["--set", "scene.mesh.size=0.02", "--set", "time.dt_max=0.02"],
+                           ["scene.mesh.size", "time.dt_max"]),
+                          ([CASES / "silo_funnel.yaml"], ["scene.family"])):
+        case = [a for a in refused if not str(a).startswith("--") and "=" not in str(a)]
+        sets = [a for a in refused if a not in case]
+        proc = run_cli(["run"] + case + ["--resume", out] + sets, cwd=tmp_path, check=False)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+        assert all(k in proc.stderr for k in keys) and "Start a new run" in proc.stderr, proc.stderr
+        assert _folder_bytes(out) == before
+    end = round(json.loads((out / "summary.json").read_text())["time"] + 0.1, 2)     # 10 steps on
+    run_cli(["run", "--resume", out, "--set", f"time.end_time={end}", "--quiet"], cwd=tmp_path)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and abs(summary["time"] - end) < 1e-9
+    resumed = load_case(out / "case.yaml")
+    assert resumed.scene.mesh.size == 0.015 and resumed.time.dt_max == 0.01      # COARSE_DRUM's overrides
+    assert run_cli(["run"], cwd=tmp_path, check=False).returncode == 2
+
+
+def test_a_damaged_field_part_is_named_and_the_rest_kept(tmp_path):
+    """A field file a kill damaged (its HDF5 superblock overwritten here) is left out of the series: the
+    resumed run exits 0, one warning names the file, fields.xdmf holds every output of the readable parts."""
+    out = drum_run(tmp_path, "run", 0.1)
+    run_cli(["run", "--resume", out, "--set", "time.end_time=0.2"], cwd=tmp_path)
+    with open(out / "fields.h5", "r+b") as f:
+        f.write(b"\0" * 512)
+    proc = run_cli(["run", "--resume", out, "--set", "time.end_time=0.3"], cwd=tmp_path)
+    assert "fields.h5 cannot be read" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    times = [t for t, _, _ in _grids(out / "fields.xdmf")]
+    assert times and min(times) > 0.1 - 1e-9 and abs(max(times) - 0.3) < 1e-9, times
+
+
 def test_sigterm_exits_143_with_a_checkpoint(tmp_path):
     import signal
 
@@ -117,8 +199,11 @@ def test_broken_checkpoints_are_messages_naming_the_file(tmp_path):
     ckpt = out / "checkpoint"
     data, meta = ckpt / "rank0.npz", ckpt / "state.json"
     good_data, good_meta = data.read_bytes(), meta.read_text()
-    # another mesh
-    proc = _resume(tmp_path, out, ["--set", "scene.mesh.size=0.012"])
+    # another mesh: a case change is refused before the checkpoint is read (the resume test above); a
+    # checkpoint of another mesh's run put in the folder is named by the checkpoint's own check
+    other = drum_run(tmp_path, "other", 0.02, extra=["--set", "scene.mesh.size=0.012"])
+    data.write_bytes((other / "checkpoint" / "rank0.npz").read_bytes())
+    proc = _resume(tmp_path, out)
     assert proc.returncode == 2 and "another mesh" in proc.stderr and "rank0.npz" in proc.stderr
     # a truncated .npz
     data.write_bytes(good_data[: len(good_data) // 2])
@@ -159,7 +244,7 @@ def test_a_full_disk_is_a_message_and_keeps_the_last_checkpoint(tmp_path):
 
 def test_a_resumed_run_is_one_record_of_the_whole_run(tmp_path):
     """A run killed after its checkpoint logged steps past it; resumed, steps.csv and outlet.csv hold each
-    step once (as an uninterrupted run's), and summary.json's step statistics cover the whole run."""
+    step once (as an uninterrupted run's), and summary.json's step statistics and cost cover the whole run."""
     import csv
     import shutil
 
@@ -168,6 +253,7 @@ def test_a_resumed_run_is_one_record_of_the_whole_run(tmp_path):
     straight, part = tmp_path / "straight", tmp_path / "part"
     run_cli(["run", CASES / "silo_funnel.yaml", "--out", straight, "--set", "time.end_time=0.6"] + silo, cwd=tmp_path)
     run_cli(["run", CASES / "silo_funnel.yaml", "--out", part, "--set", "time.end_time=0.3"] + silo, cwd=tmp_path)
+    first = json.loads((part / "summary.json").read_text())
     # the kill: the folder as it was at 0.3 s but with the log rows of a run that went on to 0.5 s
     late = tmp_path / "late"
     run_cli(["run", CASES / "silo_funnel.yaml", "--out", late, "--set", "time.end_time=0.5"] + silo, cwd=tmp_path)
@@ -184,9 +270,11 @@ def test_a_resumed_run_is_one_record_of_the_whole_run(tmp_path):
     s, p = (json.loads((f / "summary.json").read_text()) for f in (straight, part))
     assert p["steps"] == s["steps"] == len(rows(part, "steps.csv"))
     assert p["dt"] == s["dt"] and p["newton_iterations_per_step"]["max"] == s["newton_iterations_per_step"]["max"]
-    # the counters of the part before the checkpoint are carried over
+    # the counters of the part before the checkpoint are carried over, and its cost
     for key in ("newton_iterations_total", "lu_factorisations", "krylov_iterations", "rejected_attempts"):
         assert p[key] == s[key], key
+    for key in ("wall_time", "cpu_time"):
+        assert p[key] > first[key], key
 
 
 def test_progress_to_a_file_is_lines_with_the_fraction_discharged(tmp_path):
@@ -197,6 +285,29 @@ def test_progress_to_a_file_is_lines_with_the_fraction_discharged(tmp_path):
     assert "\r" not in proc.stdout
     progress = [line for line in proc.stdout.splitlines() if line.startswith("t = ")]
     assert progress and all("discharged" in line and "ETA" in line for line in progress)
+
+
+def test_the_eta_is_the_pace_of_the_last_steps_not_the_setup_nor_an_earlier_part():
+    """After a setup of 100 s (meshing, compiling) the run advances 0.1 s simulated per wall second: the ETA
+    is "—" until ETA_STEPS steps have been timed, then the time left at that pace; for a silo the sooner of
+    that and the stop fraction at the discharge rate of the same steps."""
+    from collections import deque
+    from types import SimpleNamespace
+
+    import pytest
+
+    from granflow.simulation import ETA_STEPS, Run
+    run = SimpleNamespace(_pace=deque(maxlen=ETA_STEPS + 1),
+                          case=SimpleNamespace(operation=SimpleNamespace(stop_fraction=0.95)))
+    for i in range(ETA_STEPS):
+        run._pace.append((100.0 + i, 5.0 + 0.1 * i, None))      # a resumed part: it starts at t = 5 s
+        assert Run._eta(run, 10.0) is None
+    run._pace.append((100.0 + ETA_STEPS, 5.0 + 0.1 * ETA_STEPS, None))
+    assert Run._eta(run, 10.0) == pytest.approx((10.0 - 7.0) / 0.1)
+    run._pace.clear()
+    for i in range(ETA_STEPS + 1):                                # 1 % discharged per wall second
+        run._pace.append((100.0 + i, 0.1 * i, 0.3 + 0.01 * i))
+    assert Run._eta(run, 120.0) == pytest.approx((0.95 - 0.5) / 0.01)
 
 
 def _grids(xdmf):

@@ -15,8 +15,11 @@ from dolfinx.io import XDMFFile
 from .. import fenicsx
 
 class FieldWriter:
+    """The file is closed between outputs (opened to append for each): a run killed at any moment, even by
+    SIGKILL, leaves every output written before the current one readable, in the .h5 and the .xdmf."""
+
     def __init__(self, path: Path, mesh, expressions: Dict[str, object], names: List[str]):
-        self.mesh = mesh
+        self.mesh, self.path = mesh, Path(path)
         V1 = fenicsx.lagrange_space(mesh, 1)
         Vv = fenicsx.lagrange_space(mesh, 1, vector=True)
         self.items = []
@@ -25,16 +28,17 @@ class FieldWriter:
             V = Vv if len(ufl.shape(expr)) == 1 else V1
             f = fem.Function(V, name=name)
             self.items.append((f, fenicsx.expression(expr, V)))
-        self.file = XDMFFile(mesh.comm, str(path), "w")
-        self.file.write_mesh(mesh)
+        with XDMFFile(mesh.comm, str(self.path), "w") as xdmf:
+            xdmf.write_mesh(mesh)
 
     def write(self, t: float) -> None:
         for f, expr in self.items:
             f.interpolate(expr)
             if not np.all(np.isfinite(f.x.array)):
                 raise FloatingPointError(f"field {f.name} is not finite at t = {t:g}: not written")
-        for f, _ in self.items:
-            self.file.write_function(f, t)
+        with XDMFFile(self.mesh.comm, str(self.path), "a") as xdmf:
+            for f, _ in self.items:
+                xdmf.write_function(f, t)
 
     def close(self) -> None:
-        self.file.close()
+        """Nothing is held open between outputs."""

@@ -29,14 +29,28 @@ def field_files(run_dir: Path) -> List[Path]:
     return [p for p in [run_dir / "fields.h5"] + later if p.is_file()]
 
 
+def readable(path: Path) -> bool:
+    """The HDF5 file opens and holds its mesh (not one a kill damaged while it was being written)."""
+    try:
+        with h5py.File(path, "r") as h5:
+            return GEOMETRY in h5 and TOPOLOGY in h5
+    except OSError:
+        return False
+
+
 class FieldSeries:
     """The mesh and the time series of a run's fields, over every part of a resumed run (a later part's
-    output at a time overrides an earlier one's)."""
+    output at a time overrides an earlier one's). A part that cannot be read (a run killed while writing
+    it) is left out and named in `lost`."""
 
     def __init__(self, run_dir: Path):
-        files = field_files(run_dir)
-        if not files:
+        parts = field_files(run_dir)
+        if not parts:
             raise FileNotFoundError(f"{run_dir}: no fields.h5")
+        files = [p for p in parts if readable(p)]
+        self.lost = [p for p in parts if p not in files]
+        if not files:
+            raise FileNotFoundError(f"{run_dir}: no readable field file ({', '.join(p.name for p in parts)} damaged)")
         self.path = files[0]
         with h5py.File(self.path, "r") as h5:
             self.x = h5[GEOMETRY][:, :2]
