@@ -221,6 +221,9 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
         raise CaseError(source, "", "not a text (UTF-8) file: a case is a YAML text file") from None
     try:
         raw = parse_yaml(text)
+    except RecursionError:
+        raise CaseError(source, "", f"the YAML is nested too deeply to be a case (a case is sections of a few "
+                        f"levels)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -232,7 +235,11 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
         raise CaseError(source, "", "the case must be a mapping of sections (scene, material, ...)")
     apply_overrides(raw, overrides, source)
     raw.setdefault("name", path.stem)
-    return resolve(raw, source)
+    try:
+        return resolve(raw, source)
+    except RecursionError:
+        raise CaseError(source, "", "a value is nested too deeply to be a case's (a case is sections of a few "
+                        "levels)") from None
 
 
 # What a resumed run may change: when it ends, what it writes and when it stops. Everything else (the scene,
@@ -388,11 +395,15 @@ def _check_value(source: str, path: str, value: Any, p: Param, given: bool = Tru
     if p.kind == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise bad
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:           # an integer of hundreds of digits
+            raise bad from None
         if not math.isfinite(value):
             raise bad
     elif p.kind == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
+        # a count PETSc and numpy take as a 64-bit integer
+        if isinstance(value, bool) or not isinstance(value, int) or abs(value) >= 2 ** 63:
             raise bad
     elif p.kind == "bool":
         if not isinstance(value, bool):
@@ -419,7 +430,8 @@ def _check_value(source: str, path: str, value: Any, p: Param, given: bool = Tru
         return dict(value)
     elif p.kind == "floats":
         if not isinstance(value, list) or not value or \
-                not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+                not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value) or \
+                not all(isinstance(v, float) or abs(v) < 2 ** 1023 for v in value):
             raise bad
         for v in value:
             _check_range(source, path, float(v), p)
@@ -510,6 +522,9 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
         raise CaseError(source, path, message)
 
     sc, g, mat, ph = case.scene, case.scene.geometry, case.material, case.physics
+    name = case.name
+    if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
+        fail("name", f"{name!r}: the run folder's name (runs/<name>/), a plain file name without '/'")
     for key in case.solver.petsc_options:
         # PETSc ignores an option no object reads, silently: at least the object it is for must be named
         if not str(key).startswith(schema.PETSC_OPTION_PREFIXES) or str(key).startswith("-"):

@@ -117,7 +117,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             raise CaseError("granflow run", "CASE", "a case file is needed, or --resume RUN_DIR to continue a run")
         else:
             case = load_case(args.case, args.overrides)
-            if args.command in ("mesh", "run"):
+            if args.command in ("check", "mesh", "run"):          # check makes every check run makes
                 from .geometry import check_mesh_size
                 check_mesh_size(case)
     except CaseError as exc:
@@ -150,7 +150,16 @@ def _schema(readme: Optional[str]) -> int:
         sys.stdout.write(table)
         return 0
     from .output.generated import replace_section
-    replace_section(readme, MARKERS, table)
+    try:
+        replace_section(readme, MARKERS, table)
+    except OSError as exc:
+        print(f"granflow: error: {readme}: {exc.strerror} (schema --readme rewrites the case reference in an "
+              "existing file)", file=sys.stderr)
+        return 2
+    except ValueError:
+        print(f"granflow: error: {readme}: its case-reference markers are missing: {MARKERS[0]} ... {MARKERS[1]}",
+              file=sys.stderr)
+        return 2
     return 0
 
 

@@ -625,7 +625,8 @@ SOLVER: Dict[str, Any] = {
 }
 
 ROOT: Dict[str, Any] = {
-    "name": S(None, "case name; null = the file's stem", optional=True),
+    "name": S(None, "case name, the run folder's (runs/<name>/): a plain file name; null = the file's stem",
+              optional=True),
     "scene": SCENE,
     "material": MATERIAL,
     "physics": PHYSICS,

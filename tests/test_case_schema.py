@@ -289,3 +289,41 @@ def test_a_petsc_option_nothing_reads_is_reported(tmp_path):
                     "--set", "solver.petsc_options.snes_linesearch_type=l2"], cwd=tmp_path)
     assert "solver.petsc_options.snes_linesarch_type" in proc.stderr
     assert "snes_linesearch_type:" not in proc.stderr and "petsc_options.snes_linesearch_type" not in proc.stderr
+
+
+def test_inputs_that_raised_tracebacks_are_one_message_each(tmp_path):
+    """A mapping nested 3000 deep, a 400-digit number, `schema --readme` on a missing file, a mesh size
+    `run` refuses (check makes the same check), a case name that is a path: exit 2, one line naming the
+    file and the key, no traceback."""
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("a: " + "{b: " * 3000 + "1" + "}" * 3000)
+    digits = "9" * 400
+    cases = [(["check", deep], [str(deep), "nested too deeply"]),
+             (["check", CASES / "drum.yaml", "--set", f"operation.rotation_speed={digits}"],
+              ["operation.rotation_speed"]),
+             (["check", CASES / "drum.yaml", "--set", f"solver.max_iterations={digits}"], ["solver.max_iterations"]),
+             (["schema", "--readme", tmp_path / "missing.md"], ["missing.md", "No such file"]),
+             (["check", CASES / "drum.yaml", "--set", "scene.mesh.size=1"], ["scene.mesh.size", "too coarse"]),
+             (["check", CASES / "drum.yaml", "--set", "name=../elsewhere/run"], ["name", "without '/'"])]
+    for args, words in cases:
+        proc = run_cli(args, cwd=tmp_path, check=False)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert all(w in proc.stderr for w in words), (words, proc.stderr)
+
+
+def test_measured_data_rows_are_checked_one_by_one(tmp_path):
+    """A data CSV: a spreadsheet's byte-order mark is read past; a row of another length and an entry that
+    is not a finite number are errors naming the row and the column."""
+    from granflow.measured import read_columns
+
+    path = tmp_path / "data.csv"
+    path.write_text("\ufeff# made up for this test\nx,y\n0.1,1.0\n0.2,2.0\n", encoding="utf-8")
+    data, source = read_columns(path, ("x", "y"))
+    assert data == {"x": [0.1, 0.2], "y": [1.0, 2.0]} and source == "made up for this test"
+    for body, words in (("0.1,1.0\n0.2\n", ["data row 2", "2 columns"]), ("0.1,nan\n", ["data row 1", "column y"]),
+                        ("0.1,inf\n", ["finite"]), ("0.1,a lot\n", ["not a number"]), ("0.1,1,3\n", ["data row 1"])):
+        path.write_text("# made up\nx,y\n" + body)
+        with pytest.raises(ValueError) as err:
+            read_columns(path, ("x", "y"))
+        assert all(w in str(err.value) for w in words), (body, str(err.value))
