@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import sys
@@ -15,6 +14,7 @@ from typing import List, Optional
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .case import CaseError, load_case  # noqa: E402
+from .output import json_text  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -203,7 +203,7 @@ def _run(case, args) -> int:
                     print(f"granflow: warning: {', '.join(p.name for p in lost)} cannot be read (a run killed while "
                           "writing it): its outputs are lost; fields.xdmf holds every other output", file=sys.stderr)
                 if case.is_tumbler:
-                    _report(run_dir)       # a failed run's report covers the times it reached, and says so
+                    _report(run_dir, args.quiet)   # a failed run's report covers the times it reached, and says so
             if case.is_silo and (run_dir / "outlet.csv").is_file():
                 from .postprocess.silo import outlet_plot
                 outlet_plot(run_dir, case.output.data)
@@ -240,14 +240,16 @@ def _compare(run_dir: Path, data: Path) -> int:
         print(f"granflow: error: {run_dir}'s samples (x = {min(mx):.3g} to {max(mx):.3g}) and {data}'s points "
               f"(x = {min(dx):.3g} to {max(dx):.3g}) do not overlap: nothing to compare", file=sys.stderr)
         return 2
-    print(json.dumps({"run": str(run_dir), "data": str(data), "source": source,
+    print(json_text.dumps({"run": str(run_dir), "data": str(data), "source": source,
                       "samples_mode": samples[0].get("samples_mode", "fixed_volume"), "points": len(dx),
                       "points_used": used, "points_outside_model": len(dx) - used,
-                      "nrmse": value}, indent=2))
+                      "nrmse": value}))
     return 0
 
 
-def _report(run_dir: Path) -> int:
+def _report(run_dir: Path, quiet: bool = False) -> int:
+    """`granflow report` (and a tumbler run's end): the report's files, and its JSON on stdout (strict JSON:
+    a measure that does not exist is null) unless quiet."""
     from .postprocess.report import tumbler_report
 
     if not (run_dir / "case.yaml").is_file() or not (run_dir / "fields.h5").is_file():
@@ -258,7 +260,8 @@ def _report(run_dir: Path) -> int:
     except (ValueError, KeyError) as exc:
         print(f"granflow: report: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps(summary, indent=2))
+    if not quiet:
+        print(json_text.dumps(summary))
     return 0
 
 
@@ -276,7 +279,7 @@ def _mesh(case, out: Optional[str]) -> int:
         exact = scene.outline.summary()
         report = {"msh": str(scene.msh_path), "xdmf": str(xdmf), "from_cache": scene.from_cache,
                   "ranks": MPI.COMM_WORLD.size, "mesh": measured, "exact": exact}
-        print(json.dumps(report, indent=2))
+        print(json_text.dumps(report))
     return 0
 
 

@@ -179,6 +179,25 @@ def test_a_damaged_field_part_is_named_and_the_rest_kept(tmp_path):
     assert times and min(times) > 0.1 - 1e-9 and abs(max(times) - 0.3) < 1e-9, times
 
 
+def test_quiet_prints_nothing_and_the_json_on_stdout_is_strict(tmp_path):
+    """A tumbler run with --quiet prints nothing on stdout (its report goes to files); `granflow report`
+    prints strict JSON: the measures a 0.05 s run does not have are null, not NaN."""
+    out = tmp_path / "quiet"
+    proc = run_cli(["run", CASES / "drum.yaml", "--out", out, "--set", "time.end_time=0.05"] + COARSE_DRUM,
+                   cwd=tmp_path)
+    assert proc.stdout == ""
+    report = run_cli(["report", out], cwd=tmp_path).stdout
+
+    def refuse(constant):
+        raise ValueError(f"not JSON: {constant}")
+    values = json.loads(report, parse_constant=refuse)
+
+    def leaves(v):
+        return [x for item in v.values() for x in leaves(item)] if isinstance(v, dict) else \
+            [x for item in v for x in leaves(item)] if isinstance(v, list) else [v]
+    assert None in leaves(values)
+
+
 def test_sigterm_exits_143_with_a_checkpoint(tmp_path):
     import signal
 
