@@ -77,13 +77,13 @@ def last_fields_difference(a_dir, b_dir):
     meshes differ."""
     import numpy as np
     from granflow.postprocess.fields import FieldSeries
+    from platforms import by_vertex, relative
     if not ((a_dir / "fields.h5").is_file() and (b_dir / "fields.h5").is_file()):
         return None
     fa, fb = FieldSeries(a_dir), FieldSeries(b_dir)
     if fa.x.shape != fb.x.shape:
         return None
-    oa = np.lexsort(np.round(fa.x, 12).T[::-1])
-    ob = np.lexsort(np.round(fb.x, 12).T[::-1])
+    oa, ob = by_vertex(fa), by_vertex(fb)
     if not np.allclose(fa.x[oa], fb.x[ob], rtol=0, atol=1e-12):
         return None
     common = sorted(set(np.round(fa.times, 9)) & set(np.round(fb.times, 9)))
@@ -92,12 +92,7 @@ def last_fields_difference(a_dir, b_dir):
     ia = list(np.round(fa.times, 9)).index(common[-1])
     ib = list(np.round(fb.times, 9)).index(common[-1])
     va, vb = fa.at(ia), fb.at(ib)
-    worst = 0.0
-    for name in va:
-        a, b = va[name][oa], vb[name][ob]
-        scale = float(np.max(np.abs(a)))
-        worst = max(worst, float(np.max(np.abs(a - b))) / scale if scale > 0 else float(np.max(np.abs(b))))
-    return worst
+    return max(relative(va[name][oa], vb[name][ob]) for name in va)
 
 
 def row(label, platform, out, reference):

@@ -209,6 +209,9 @@ def freeze(draft: Dict[str, Any], table: Dict[str, Any], geometry: Dict[str, Par
 # --------------------------------------------------------------------------------------------------
 # Loading
 # --------------------------------------------------------------------------------------------------
+TOO_DEEP = "the YAML is nested too deeply to be a case (a case is sections of a few levels)"
+
+
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     """Read, override (`key.path=value` strings) and validate a case file."""
     path = Path(path)
@@ -222,8 +225,7 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     try:
         raw = parse_yaml(text)
     except RecursionError:
-        raise CaseError(source, "", f"the YAML is nested too deeply to be a case (a case is sections of a few "
-                        f"levels)") from None
+        raise CaseError(source, "", TOO_DEEP) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -238,8 +240,7 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     try:
         return resolve(raw, source)
     except RecursionError:
-        raise CaseError(source, "", "a value is nested too deeply to be a case's (a case is sections of a few "
-                        "levels)") from None
+        raise CaseError(source, "", TOO_DEEP) from None
 
 
 # What a resumed run may change: when it ends, what it writes and when it stops. Everything else (the scene,
@@ -267,7 +268,8 @@ def resume_case(run_dir: str | Path, case_file: Optional[str | Path] = None, ove
         raise CaseError(str(run_dir), "", "nothing to resume: no checkpoint and no case.yaml (not a granflow run "
                         "folder)")
     ran = load_case(saved)
-    case = load_case(case_file if case_file is not None else saved, overrides)
+    overrides = list(overrides)
+    case = ran if case_file is None and not overrides else load_case(case_file or saved, overrides)
     before, after = _flat(ran.to_dict()), _flat(case.to_dict())
     changed = [k for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)
                and not any(k == c or (c.endswith(".") and k.startswith(c)) for c in CONTINUATION_KEYS)]

@@ -197,10 +197,10 @@ def _run(case, args) -> int:
                 from . import frames
                 from .postprocess.fields import FieldSeries
                 from .postprocess.paraview import write_views
-                write_views(run_dir, frames.solved_rotation_speed(case) if case.is_tumbler else None)
-                lost = FieldSeries(run_dir).lost
-                if lost:
-                    print(f"granflow: warning: {', '.join(p.name for p in lost)} cannot be read (a run killed while "
+                series = FieldSeries(run_dir)
+                write_views(run_dir, frames.solved_rotation_speed(case) if case.is_tumbler else None, series)
+                if series.lost:
+                    print(f"granflow: warning: {', '.join(p.name for p in series.lost)} cannot be read (a run killed while "
                           "writing it): its outputs are lost; fields.xdmf holds every other output", file=sys.stderr)
                 if case.is_tumbler:
                     _report(run_dir, args.quiet)   # a failed run's report covers the times it reached, and says so

@@ -25,19 +25,26 @@ BASIX_ELEMENTS = hasattr(fem, "functionspace")
 MeshTags = getattr(dmesh, "MeshTags", None) or getattr(dmesh, "MeshTagsMetaClass")
 
 
+def _takes(function, name: str) -> bool:
+    """`function` has a parameter `name` (False for a C++ binding without a signature, as 0.5's are)."""
+    try:
+        return name in inspect.signature(function).parameters
+    except (TypeError, ValueError):
+        return False
+
+
 def _keyword(function, *names: str) -> str:
     """The first of `names` that `function` takes as a keyword (an argument renamed between releases)."""
-    parameters = inspect.signature(function).parameters
     for name in names:
-        if name in parameters:
+        if _takes(function, name):
             return name
     raise TypeError(f"{function.__module__}.{function.__name__} takes none of {names}")
 
 
 _LIFTING_SCALE = _keyword(fem_petsc.apply_lifting, "alpha", "scale")
 _SET_BC_SCALE = _keyword(fem_petsc.set_bc, "alpha", "scale")
-# 0.10 on: a PETSc vector is made for a function space (before: for a linear form)
-_VECTOR_FROM_SPACE = next(iter(inspect.signature(fem_petsc.create_vector).parameters)) == "V"
+# 0.10 on: a PETSc vector is made for a function space V (before: for a linear form L)
+_VECTOR_FROM_SPACE = _takes(fem_petsc.create_vector, "V")
 
 
 # -- elements and spaces -------------------------------------------------------------------------------
@@ -218,14 +225,6 @@ def gmsh_to_mesh(model, comm, rank: int, gdim: int):
     return out
 
 
-def _takes(function, name: str) -> bool:
-    """`function` has a parameter `name` (False for a C++ binding without a signature, as 0.5's are)."""
-    try:
-        return name in inspect.signature(function).parameters
-    except (TypeError, ValueError):
-        return False
-
-
 def write_meshtags(xdmf, tags, mesh) -> None:
     """Write tags on `mesh`'s geometry to an open XDMFFile (0.9 asks for the geometry)."""
     if _takes(xdmf.write_meshtags, "x"):
@@ -288,9 +287,9 @@ def stack() -> str:
 def main() -> int:
     """`python -m granflow.fenicsx`: print the stack; exit 2 where dolfinx is not a supported release."""
     import sys
-    line = stack()
-    if release() not in RELEASES:
-        print(f"install.sh: {line}: dolfinx {release()} is not a release granflow supports "
+    line, found = stack(), release()
+    if found not in RELEASES:
+        print(f"install.sh: {line}: dolfinx {found} is not a release granflow supports "
               f"({', '.join(RELEASES)}; docs/platforms.md)", file=sys.stderr)
         return 2
     print(f"install.sh: {line}")

@@ -84,8 +84,9 @@ done
 # a .venv of the other kind (system site packages or not) is made anew
 kind="debian"
 if [ "$pypi" = 1 ]; then kind="pypi"; fi
-if [ -x .venv/bin/python ] && [ "$(cat .venv/.granflow-kind 2>/dev/null || echo debian)" != "$kind" ]; then
-  echo "install.sh: .venv was made for '$(cat .venv/.granflow-kind 2>/dev/null || echo debian)': made anew for '$kind'"
+existing="$(cat .venv/.granflow-kind 2>/dev/null || echo debian)"
+if [ -x .venv/bin/python ] && [ "$existing" != "$kind" ]; then
+  echo "install.sh: .venv was made for '$existing': made anew for '$kind'"
   rm -rf .venv
 fi
 if [ ! -x .venv/bin/python ]; then

@@ -19,29 +19,27 @@ class StepLog(RowLog):
         super().__init__(path, self.COLUMNS, rank, None if resume_step is None else ("step", resume_step))
 
 
-def cpu_model() -> Optional[str]:
-    """The processor's model name (Linux's /proc/cpuinfo), or None where it is not readable: timings from
-    different machines are not comparable, so the summary says which one ran."""
+def _system_field(path: str, key: str, separator: str) -> Optional[str]:
+    """The value of the first line `key<separator>value` of a system file, or None where it is not readable."""
     try:
-        with open("/proc/cpuinfo") as f:
+        with open(path) as f:
             for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
+                if line.startswith(key):
+                    return line.split(separator, 1)[1].strip().strip('"')
     except OSError:
         pass
     return None
+
+
+def cpu_model() -> Optional[str]:
+    """The processor's model name (Linux's /proc/cpuinfo), or None where it is not readable: timings from
+    different machines are not comparable, so the summary says which one ran."""
+    return _system_field("/proc/cpuinfo", "model name", ":")
 
 
 def os_name() -> Optional[str]:
     """The operating system's name (/etc/os-release's PRETTY_NAME), or None where it is not readable."""
-    try:
-        with open("/etc/os-release") as f:
-            for line in f:
-                if line.startswith("PRETTY_NAME="):
-                    return line.split("=", 1)[1].strip().strip('"')
-    except OSError:
-        pass
-    return None
+    return _system_field("/etc/os-release", "PRETTY_NAME=", "=")
 
 
 def machine(load_start: float) -> Dict[str, object]:

@@ -46,11 +46,13 @@ def _document(grids: List[str]) -> str:
             + "    </Grid>\n  </Domain>\n</Xdmf>\n")
 
 
-def write_views(run_dir: Path, rotation_speed: Optional[float] = None) -> List[Path]:
+def write_views(run_dir: Path, rotation_speed: Optional[float] = None,
+                series: Optional[FieldSeries] = None) -> List[Path]:
     """Rewrite fields.xdmf as one grid per time with every field; for a tumbler (rotation_speed given)
-    also fields_lab.xdmf and fields_lab.h5. Returns the files written."""
+    also fields_lab.xdmf and fields_lab.h5. `series`: the run's FieldSeries, where the caller has read it.
+    Returns the files written."""
     run_dir = Path(run_dir)
-    series = FieldSeries(run_dir).entries
+    series = (series or FieldSeries(run_dir)).entries
     if not series:
         return []
     grids, lab_grids = [], []
