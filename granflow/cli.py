@@ -15,6 +15,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .case import CaseError, load_case  # noqa: E402
 from .output import json_text  # noqa: E402
+from .output.disk import WriteError  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -214,13 +215,38 @@ def _run(case, args) -> int:
         print(f"granflow: error: cannot resume: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:           # the environment: a full disk, a folder that vanished, permissions
-        where = f" writing {exc.filename}" if exc.filename else ""
-        print(f"granflow: error: {exc.strerror or exc}{where}; the last good checkpoint is in "
-              f"{run_dir / 'checkpoint'}", file=sys.stderr)
-        return 4
+        return _environment_failed(exc, run_dir, comm)
     finally:
         lock.__exit__(None, None, None)
     return status
+
+
+def _environment_failed(exc: OSError, run_dir: Path, comm) -> int:
+    """A write (or a read) the system refused: one line naming the file, the cause and the last good
+    checkpoint, exit 4. Under mpirun a write of rank 0 alone leaves the other ranks in a collective
+    operation, so the job is aborted (after the line)."""
+    from .output.checkpoint import describe
+    from .output.summary import mark_failed
+
+    if comm.rank == 0:
+        doing = "cannot write" if isinstance(exc, WriteError) else "system error on"
+        where = f"{doing} {exc.filename}: " if exc.filename else ""
+        last = describe(run_dir)
+        then = (f"the last good checkpoint is {last}: once the cause is mended, continue with "
+                f"granflow run --resume {run_dir}" if last else "no checkpoint had been written: run it again "
+                "once the cause is mended")
+        print(f"granflow: error: {where}{exc.strerror or exc}; {then}", file=sys.stderr)
+        sys.stderr.flush()
+    if isinstance(exc, WriteError):
+        if comm.rank == 0:
+            mark_failed(run_dir / "summary.json", f"cannot write {exc.filename}: {exc.strerror}")
+        # the line above is the whole story: HDF5 reports, as the process exits, the file it could not
+        # close on the full disk ("infinite loop closing library"); that report is not the user's
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+    if comm.size > 1:
+        comm.Abort(4)
+    return 4
 
 
 def _compare(run_dir: Path, data: Path) -> int:

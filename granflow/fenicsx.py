@@ -131,28 +131,18 @@ def petsc_function(name: str):
     """A function of the PETSc library this process loaded, by its C name (for what petsc4py does not wrap:
     SNESSetLagPreconditioner, PetscOptionsUsed); None where it cannot be found. The library is the one
     petsc4py mapped (found in /proc/self/maps: Debian's under PETSC_DIR, the PyPI wheel's inside its package)."""
-    import ctypes
     import glob
     import os
 
     import petsc4py
-    paths = []
-    try:
-        with open("/proc/self/maps") as maps:
-            paths = sorted({line.split()[-1] for line in maps if "libpetsc" in line and ".so" in line})
-    except OSError:
-        pass
+
+    from .native import loaded_library
     config = petsc4py.get_config()
     lib_dir, arch = config.get("PETSC_DIR", ""), config.get("PETSC_ARCH", "")
-    if lib_dir:
-        paths += glob.glob(os.path.join(lib_dir, arch, "lib", "libpetsc*.so*")) + \
-            glob.glob(os.path.join(lib_dir, "lib", "libpetsc*.so*"))
-    for path in paths:
-        try:
-            return getattr(ctypes.CDLL(path), name)
-        except (OSError, AttributeError):
-            continue
-    return None
+    also = glob.glob(os.path.join(lib_dir, arch, "lib", "libpetsc*.so*")) + \
+        glob.glob(os.path.join(lib_dir, "lib", "libpetsc*.so*")) if lib_dir else []
+    lib = loaded_library("libpetsc", name, also=also)
+    return getattr(lib, name) if lib is not None else None
 
 
 class SharedCSR:

@@ -22,6 +22,7 @@ from . import frames
 from .applicability import case_warnings
 from .geometry import build_mesh
 from .output import checkpoint
+from .output.disk import WriteError, append_text, replace_text
 from .output.fields import FieldWriter
 from .output.run_folder import clear_previous_outputs
 from .discharge import Discharge
@@ -96,8 +97,7 @@ class Run:
             sys.stdout.write(text + end)
             sys.stdout.flush()
         if text.strip():
-            with open(self.run_dir / "run.log", "a") as f:
-                f.write(f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
+            append_text(self.run_dir / "run.log", f"[wall {wallclock.time() - self.wall0:9.1f} s] {text.strip()}\n")
 
     @property
     def depth(self) -> float:
@@ -200,7 +200,7 @@ class Run:
             self.run_dir.mkdir(parents=True, exist_ok=True)
             if not resume:
                 clear_previous_outputs(self.run_dir)
-            (self.run_dir / "case.yaml").write_text(case.to_yaml())
+            replace_text(self.run_dir / "case.yaml", case.to_yaml())
         self.log(f"granflow run {case.name}: {self.cells} cells, {self.dofs} dofs, {self.comm.size} rank(s), "
                  f"blocks {', '.join(b.name for b in m.blocks)}")
         warnings = case_warnings(case)
@@ -264,6 +264,7 @@ class Run:
         ending = [monitor for monitor in (discharge, signals) if monitor is not None]   # may end the run
         checkpoints = Checkpoints(save_checkpoint, case.output.checkpoint_steps, case.output.checkpoint_minutes)
         rows, options = StepRow(self, steplog), UnreadOptions(self)
+        write_error = None
         try:
             if state is None:
                 fields.write_initial()
@@ -308,14 +309,27 @@ class Run:
             m.w.x.array[:] = m.w_n.x.array
         except FloatingPointError as exc:
             status, message, stop_reason = "failed", str(exc), "failed"
+        except WriteError as exc:
+            write_error = exc
         finally:
             signals.restore()
-        save_checkpoint()
+        if write_error is None:
+            try:
+                save_checkpoint()
+            except WriteError as exc:
+                write_error = exc
+        if write_error is not None:     # the last good checkpoint stays the one before the failed write
+            status, stop_reason = "failed", "write_error"
+            message = f"cannot write {write_error.filename}: {write_error.strerror}"
         writer.close()
         steplog.close()
         self.solver.close()
         t, step = stepper.t, stepper.step
-        self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {stepper.rejected_total} rejected)")
+        try:
+            self.log(f"{status}: {message} (t = {t:.6g} s, {step} steps, {stepper.rejected_total} rejected)")
+        except WriteError:
+            if write_error is None:
+                raise
         summary = {
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": t,
             "end_time": t_end,
@@ -346,7 +360,13 @@ class Run:
             fines = self.fines_volume()
             summary["fines_volume"] = {"initial": fines0, "final": fines, "relative_error": (fines - fines0) / fines0}
             summary.update(statistics.fines_summary())
-        write_summary(self.run_dir / "summary.json", rank, summary)
+        try:
+            write_summary(self.run_dir / "summary.json", rank, summary)
+        except WriteError:
+            if write_error is None:
+                raise
+        if write_error is not None:
+            raise write_error
         if status == "interrupted":
             self.log(f"granflow: {message}; checkpoint written. Continue with: granflow run --resume {self.run_dir}",
                      error=True)

@@ -245,9 +245,9 @@ def test_broken_checkpoints_are_messages_naming_the_file(tmp_path):
 
 
 def test_a_full_disk_is_a_message_and_keeps_the_last_checkpoint(tmp_path):
-    """A write that fails for lack of space (the next checkpoint's file on /dev/full, a real ENOSPC) ends
-    the run with exit 4 and "No space left on device", and the last good checkpoint is still there to
-    resume from."""
+    """A write that fails for lack of space (the next checkpoint's file on /dev/full, a real ENOSPC, where no
+    tmpfs can be mounted: tests/test_full_disk.py) ends the run with exit 4 and "No space left on device",
+    and the last good checkpoint is still there to resume from."""
     out = drum_run(tmp_path, "run", 0.02)
     before = (out / "checkpoint" / "state.json").read_text()
     full = out / "checkpoint" / "rank0.tmp.npz"
@@ -257,7 +257,7 @@ def test_a_full_disk_is_a_message_and_keeps_the_last_checkpoint(tmp_path):
     assert "No space left on device" in proc.stderr and "checkpoint" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert (out / "checkpoint" / "state.json").read_text() == before
-    full.unlink()
+    assert not full.exists() and not full.is_symlink()          # the failed temporary is removed
     assert _resume(tmp_path, out).returncode == 0
 
 

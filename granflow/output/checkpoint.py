@@ -13,6 +13,8 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from .disk import WriteError, writing
+
 
 class CheckpointError(Exception):
     """A checkpoint that cannot be resumed from (the message names the file and the cause)."""
@@ -24,24 +26,50 @@ def _paths(run_dir: Path, rank: int):
 
 
 def write(run_dir: Path, comm, w_n, w_nm1, state: Dict[str, object]) -> None:
+    """Every rank's file and then state.json, each written beside the old one and renamed over it once all
+    are complete. A rank whose write fails (a full disk) fails all: every new file is removed, the old
+    checkpoint stays whole, and each rank raises the WriteError of the first rank that failed."""
     folder, data, meta = _paths(run_dir, comm.rank)
     if comm.rank == 0:
-        folder.mkdir(parents=True, exist_ok=True)
+        with writing(folder):
+            folder.mkdir(parents=True, exist_ok=True)
     comm.Barrier()
-    tmp = data.with_name(data.stem + ".tmp.npz")
+    tmp, tmpm = data.with_name(data.stem + ".tmp.npz"), meta.with_suffix(".tmp")
     buffer = io.BytesIO()             # built in memory: a failed file write is then one clean OSError
     np.savez(buffer, w_n=w_n.x.array, w_nm1=w_nm1.x.array, step=np.array(state["step"]))
-    with open(tmp, "wb") as f:
-        f.write(buffer.getbuffer())
-    tmpm = meta.with_suffix(".tmp")
-    if comm.rank == 0:
-        tmpm.write_text(json.dumps(dict(state, ranks=comm.size), indent=2))
-    comm.Barrier()                      # every new file is complete before any old one is replaced
-    os.replace(tmp, data)
+    failed = None
+    try:
+        with writing(tmp), open(tmp, "wb") as f:
+            f.write(buffer.getbuffer())
+            f.flush()
+            os.fsync(f.fileno())
+        if comm.rank == 0:
+            with writing(tmpm):
+                tmpm.write_text(json.dumps(dict(state, ranks=comm.size), indent=2))
+    except WriteError as exc:
+        failed = (exc.errno, exc.strerror, exc.filename)
+    failures = [f for f in comm.allgather(failed) if f is not None]
+    if failures:
+        tmp.unlink(missing_ok=True)
+        if comm.rank == 0:
+            tmpm.unlink(missing_ok=True)
+        raise WriteError(*failures[0])
+    os.replace(tmp, data)              # every new file is complete before any old one is replaced
     comm.Barrier()
     if comm.rank == 0:
         os.replace(tmpm, meta)
     comm.Barrier()
+
+
+def describe(run_dir: Path) -> Optional[str]:
+    """The last good checkpoint, as a user reads it ("<folder> (t = 1.2 s, step 340)"), or None if there is
+    none."""
+    folder, _, meta = _paths(run_dir, 0)
+    try:
+        state = json.loads(meta.read_text())
+        return f"{folder} (t = {float(state['t']):.6g} s, step {int(state['step'])})"
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def read(run_dir: Path, comm, w_n, w_nm1) -> Optional[Dict[str, object]]:

@@ -13,10 +13,12 @@ from dolfinx import fem
 from dolfinx.io import XDMFFile
 
 from .. import fenicsx
+from .disk import quiet_hdf5, writing
 
 class FieldWriter:
     """The file is closed between outputs (opened to append for each): a run killed at any moment, even by
-    SIGKILL, leaves every output written before the current one readable, in the .h5 and the .xdmf."""
+    SIGKILL, leaves every output written before the current one readable, in the .h5 and the .xdmf. A write
+    that fails (a full disk) is a disk.WriteError naming the .h5, HDF5's own report silenced."""
 
     def __init__(self, path: Path, mesh, expressions: Dict[str, object], names: List[str]):
         self.mesh, self.path = mesh, Path(path)
@@ -28,7 +30,8 @@ class FieldWriter:
             V = Vv if len(ufl.shape(expr)) == 1 else V1
             f = fem.Function(V, name=name)
             self.items.append((f, fenicsx.expression(expr, V)))
-        with XDMFFile(mesh.comm, str(self.path), "w") as xdmf:
+        quiet_hdf5()
+        with writing(self.path.with_suffix(".h5"), hdf5=True), XDMFFile(mesh.comm, str(self.path), "w") as xdmf:
             xdmf.write_mesh(mesh)
 
     def write(self, t: float) -> None:
@@ -36,7 +39,7 @@ class FieldWriter:
             f.interpolate(expr)
             if not np.all(np.isfinite(f.x.array)):
                 raise FloatingPointError(f"field {f.name} is not finite at t = {t:g}: not written")
-        with XDMFFile(self.mesh.comm, str(self.path), "a") as xdmf:
+        with writing(self.path.with_suffix(".h5"), hdf5=True), XDMFFile(self.mesh.comm, str(self.path), "a") as xdmf:
             for f, _ in self.items:
                 xdmf.write_function(f, t)
 

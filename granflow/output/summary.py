@@ -1,10 +1,12 @@
 """summary.json and steps.csv of a run (rank 0 writes)."""
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Dict, Optional
 
+from .disk import WriteError, replace_text
 from .json_text import dumps
 from .table import RowLog
 
@@ -52,6 +54,21 @@ def machine(load_start: float) -> Dict[str, object]:
 
 def write_summary(path: Path, rank: int, summary: Dict[str, object]) -> None:
     if rank == 0:
-        tmp = Path(path).with_suffix(".tmp")
-        tmp.write_text(dumps(summary))
-        tmp.replace(path)
+        replace_text(path, dumps(summary))
+
+
+def mark_failed(path: Path, message: str) -> None:
+    """A summary that says completed when what came after the solve (the views, plots, reports) could not be
+    written: rewritten as failed (stop_reason write_error); removed where even that cannot be written, so
+    that no summary says a failed run completed."""
+    try:
+        summary = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return
+    if summary.get("status") != "completed":
+        return
+    summary.update(status="failed", stop_reason="write_error", message=message)
+    try:
+        replace_text(path, dumps(summary))
+    except WriteError:
+        Path(path).unlink(missing_ok=True)

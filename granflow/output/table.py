@@ -7,9 +7,11 @@ and those steps are computed again), so the file stays one record of the whole r
 from __future__ import annotations
 
 import csv
-import os
+import io
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
+
+from .disk import replace_text, writing
 
 
 def write_rows(path: Path, rows: Sequence[Dict[str, object]], columns: Optional[Sequence[str]] = None) -> None:
@@ -18,12 +20,11 @@ def write_rows(path: Path, rows: Sequence[Dict[str, object]], columns: Optional[
         columns = []
         for r in rows:
             columns += [k for k in r if k not in columns]
-    tmp = Path(path).with_name(Path(path).name + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(columns))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, path)
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=list(columns))
+    w.writeheader()
+    w.writerows(rows)
+    replace_text(path, text.getvalue())
 
 
 def read_rows(path: Path) -> List[Dict[str, str]]:
@@ -46,17 +47,18 @@ class RowLog:
             self.kept = [r for r in read_rows(self.path) if r.get(key) not in (None, "")
                          and float(r[key]) <= last * (1 + 1e-12) + 1e-300]
             write_rows(self.path, self.kept, self.columns)
-            self.file = open(self.path, "a", newline="")
-        else:
-            self.file = open(self.path, "w", newline="")
-        self.writer = csv.DictWriter(self.file, fieldnames=self.columns)
-        if resume_after is None or self.file.tell() == 0:
-            self.writer.writeheader()
+        with writing(self.path):
+            self.file = open(self.path, "a" if resume_after is not None else "w", newline="")
+            self.writer = csv.DictWriter(self.file, fieldnames=self.columns)
+            if resume_after is None or self.file.tell() == 0:
+                self.writer.writeheader()
+                self.file.flush()
 
     def add(self, row: Dict[str, object]) -> None:
         if self.file is not None:
-            self.writer.writerow(row)
-            self.file.flush()
+            with writing(self.path):
+                self.writer.writerow(row)
+                self.file.flush()
 
     def close(self) -> None:
         if self.file is not None:

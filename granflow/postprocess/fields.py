@@ -64,7 +64,10 @@ class FieldSeries:
                 if FUNCTIONS not in h5:
                     continue
                 names += [n for n in h5[FUNCTIONS] if n not in names]
-                for key in h5[f"{FUNCTIONS}/{next(iter(h5[FUNCTIONS]))}"]:
+                # an output is there when every field of the part has it (a write that failed or was killed
+                # midway leaves some fields of its time written)
+                keys = set.intersection(*(set(h5[f"{FUNCTIONS}/{n}"]) for n in h5[FUNCTIONS]))
+                for key in keys:
                     t = float(key.replace("_", "."))
                     by_time[round(t, 12)] = (t, part, key)
         self.names = names

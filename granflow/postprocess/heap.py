@@ -18,6 +18,8 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from ..output import json_text
+from ..output.disk import replace_text
 from .fields import FieldSeries, cell_areas, cell_mean, level_segments
 
 FLANK_WINDOW = (0.2, 0.8)       # of the way from the feed's edge to the wall: the flank's straight part
@@ -103,7 +105,7 @@ def heap_report(run_dir: Path, case) -> Optional[Dict[str, object]]:
                              [x0, x1], outline.axisymmetric))
     if out.get("angle_mean_deg") is not None:
         out["angle_minus_repose_deg"] = out["angle_mean_deg"] - out["repose_angle_deg"]
-    (run_dir / "heap.json").write_text(json.dumps(out, indent=2))
+    replace_text(run_dir / "heap.json", json_text.dumps(out))
     _plot(run_dir, series.x, series.cells, values, out)
     return out
 

@@ -13,6 +13,7 @@ topology} and /Function/<name>/<time key> with vertex values (vectors padded to 
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import List, Optional
 from xml.sax.saxutils import quoteattr
@@ -20,6 +21,7 @@ from xml.sax.saxutils import quoteattr
 import h5py
 import numpy as np
 
+from ..output.disk import replace_bytes, replace_text
 from .fields import FUNCTIONS, GEOMETRY, TOPOLOGY, FieldSeries, function_dataset
 from .tumbler import to_lab
 
@@ -55,9 +57,27 @@ def write_views(run_dir: Path, rotation_speed: Optional[float] = None,
     series = (series or FieldSeries(run_dir)).entries
     if not series:
         return []
-    grids, lab_grids = [], []
+    grids = []
     lab_h5 = run_dir / "fields_lab.h5"
-    lab = h5py.File(lab_h5, "w") if rotation_speed is not None else None
+    # fields_lab.h5 is built in memory and written as one file (disk.replace_bytes: a full disk is one
+    # WriteError, and no half-written HDF5 file is left to h5py's closing)
+    lab = io.BytesIO() if rotation_speed is not None else None
+    lab_grids = _lab_and_grids(series, grids, lab, lab_h5.name, rotation_speed)
+    written = [run_dir / "fields.xdmf"]
+    replace_text(written[0], _document(grids))
+    if lab_grids is not None:
+        replace_bytes(lab_h5, lab.getvalue())
+        replace_text(run_dir / "fields_lab.xdmf", _document(lab_grids))
+        written += [run_dir / "fields_lab.xdmf", lab_h5]
+    return written
+
+
+def _lab_and_grids(series, grids: List[str], lab_file, lab_name: str,
+                   rotation_speed: Optional[float]) -> Optional[List[str]]:
+    """grids <- each time's grid of the run's own files; with a rotation speed, the lab frame's HDF5 file
+    (fields_lab.h5, named lab_name in the grids) written into lab_file and its grids returned (else None)."""
+    lab_grids = []
+    lab = h5py.File(lab_file, "w") if rotation_speed is not None else None
     try:
         for i, (t, part, key) in enumerate(series):
             with h5py.File(part, "r") as h5:
@@ -81,17 +101,12 @@ def write_views(run_dir: Path, rotation_speed: Optional[float] = None,
                         padded = np.zeros((vl[n].shape[0], 3))
                         padded[:, :2] = vl[n]
                         lab.create_dataset(f"{n}/{i}", data=padded)
-                        lab_attrs += _attribute(n, padded.shape, f"{lab_h5.name}:/{n}/{i}")
+                        lab_attrs += _attribute(n, padded.shape, f"{lab_name}:/{n}/{i}")
                     else:
                         lab_attrs += _attribute(n, s, f"{part.name}:/{function_dataset(n, key)}")
-                lab_grids.append(_grid(t, f"{part.name}:/{TOPOLOGY}", topo, f"{lab_h5.name}:/geometry/{i}",
+                lab_grids.append(_grid(t, f"{part.name}:/{TOPOLOGY}", topo, f"{lab_name}:/geometry/{i}",
                                        xl.shape, lab_attrs))
     finally:
         if lab is not None:
             lab.close()
-    written = [run_dir / "fields.xdmf"]
-    written[0].write_text(_document(grids))
-    if lab is not None:
-        (run_dir / "fields_lab.xdmf").write_text(_document(lab_grids))
-        written += [run_dir / "fields_lab.xdmf", lab_h5]
-    return written
+    return lab_grids if lab is not None else None

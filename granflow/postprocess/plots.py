@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..output.disk import writing
+
 
 def pyplot():
     import matplotlib
@@ -14,8 +16,11 @@ def pyplot():
 def save(fig, folder: Path, name: str, dpi: int = 90) -> Path:
     """folder/plots/name, the figure closed."""
     out = Path(folder) / "plots"
-    out.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(out / name, dpi=dpi)
-    pyplot().close(fig)
+    try:
+        with writing(out / name):
+            out.mkdir(parents=True, exist_ok=True)
+            fig.savefig(out / name, dpi=dpi)
+    finally:
+        pyplot().close(fig)
     return out / name

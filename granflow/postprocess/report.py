@@ -12,6 +12,7 @@ import numpy as np
 from .. import frames
 from ..case import load_case
 from ..output import json_text
+from ..output.disk import replace_text
 from ..output.table import write_rows
 from .fields import FieldSeries
 from ..measured import read_columns
@@ -97,7 +98,7 @@ def tumbler_report(run_dir: Path) -> Dict[str, object]:
     _plots(run_dir, rows, profiles, series, turning, fractions)
     if measured is not None:
         summary["data_comparison"] = _compare_profiles(run_dir, profiles, measured, source)
-    (run_dir / "report.json").write_text(json_text.dumps(summary))
+    replace_text(run_dir / "report.json", json_text.dumps(summary))
     return summary
 
 
