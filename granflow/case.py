@@ -151,6 +151,60 @@ class Case(Section, CaseMeasures):
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
 
+class ReadRecord:
+    """A case as the code reads it, with a record of which keys it read: `view` stands in for the case (its
+    sections too) and every key read through it, by attribute or by name, is added to `keys` as its dotted
+    path. Reading a section whole (items, to_dict) counts every key under it as read. `granflow fit` builds
+    the model through it to learn whether the case's active laws read the constant to calibrate."""
+
+    def __init__(self, case: Section):
+        self.keys: set = set()
+        self.view = _Reading(case, "", self.keys)
+
+
+class _Reading:
+    __slots__ = ("_section", "_prefix", "_keys")
+
+    def __init__(self, section, prefix: str, keys: set):
+        object.__setattr__(self, "_section", section)
+        object.__setattr__(self, "_prefix", prefix)
+        object.__setattr__(self, "_keys", keys)
+
+    def _read(self, key: str, value):
+        path = self._prefix + key
+        if isinstance(value, Section):
+            return _Reading(value, path + ".", self._keys)
+        if key in self._section.keys():
+            self._keys.add(path)
+        return value
+
+    def __getattr__(self, key):
+        return self._read(key, getattr(self._section, key))
+
+    def __getitem__(self, key):
+        return self._read(key, self._section[key])
+
+    def get(self, key, default=None):
+        return self._read(key, self._section.get(key, default)) if key in self._section else default
+
+    def __contains__(self, key) -> bool:
+        return key in self._section
+
+    def keys(self):
+        return self._section.keys()
+
+    def _all(self):
+        self._keys.update(self._prefix + k for k in _flat(self._section.to_dict()))
+
+    def items(self):
+        self._all()
+        return self._section.items()
+
+    def to_dict(self):
+        self._all()
+        return self._section.to_dict()
+
+
 class Draft(dict):
     """A section while case.resolve checks it and fills in the defaults that depend on other keys: a
     mutable dict whose keys also read as attributes. freeze() turns the finished draft into Sections."""

@@ -94,7 +94,55 @@ def _warnings_only(record) -> bool:
     return record.levelno >= logging.WARNING
 
 
+class Terminated(BaseException):
+    """SIGTERM outside a run's time loop (meshing, compiling, the reports): ends the command as Ctrl-C does."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum, frame):
+    raise Terminated(signum)
+
+
+# What the command is doing, for the line an interrupt prints: (the doing, a run folder whose checkpoint
+# the line names, or None)
+_DOING = {"text": "", "run_dir": None}
+
+
+def _doing(text: str, run_dir: Optional[Path] = None) -> None:
+    _DOING.update(text=text, run_dir=run_dir)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
+    """The command; Ctrl-C or SIGTERM outside a run's time loop (whose own handler ends the step first) is one
+    line saying what was interrupted, exit 130 / 143, never a traceback."""
+    import signal
+
+    _doing("")
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:                      # not the main thread: Python's handling
+        previous = None
+    try:
+        return _main(argv)
+    except (KeyboardInterrupt, Terminated) as exc:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)         # a further Ctrl-C cannot break the line below
+        signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
+        run_dir = _DOING["run_dir"]
+        text = f"granflow: interrupted by {signal.Signals(signum).name}{_DOING['text']}"
+        if run_dir is not None and (Path(run_dir) / "checkpoint" / "state.json").is_file():
+            text += f"; its last checkpoint is in {Path(run_dir) / 'checkpoint'}: granflow run --resume {run_dir}"
+        print(text, file=sys.stderr, flush=True)
+        return 128 + signum
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _main(argv: Optional[List[str]] = None) -> int:
     quiet_compilers()
     args = _parser().parse_args(argv)
     try:
@@ -192,7 +240,13 @@ def _run(case, args) -> int:
     from .output.checkpoint import CheckpointError
 
     try:
-        status = Run(case, run_dir, quiet=args.quiet).execute(resume=args.resume is not None)
+        _doing(" while meshing and compiling the forms")
+        run = Run(case, run_dir, quiet=args.quiet)
+        _doing(" during the run, before its time loop or a second time in it (the step it was in is lost)",
+               run_dir)
+        status = run.execute(resume=args.resume is not None)
+        _doing(" while writing the views and reports (the run itself had ended; continuing it writes them again)",
+               run_dir)
         if comm.rank == 0 and (run_dir / "summary.json").is_file():
             if (run_dir / "fields.h5").is_file():
                 from . import frames

@@ -139,8 +139,9 @@ class StopSignal:
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self, comm):
-        self.comm = comm
+    def __init__(self, comm, on_signal: Optional[Callable[[int], None]] = None):
+        """on_signal(signum): also called on the first signal (a sweep passes it on to its members)."""
+        self.comm, self.on_signal = comm, on_signal
         self.received = 0                  # the signal a rank caught (this rank's handler)
         self.shared = 0                    # the signal any rank caught, after the last step
         self.stop: Optional[Stop] = None
@@ -156,10 +157,16 @@ class StopSignal:
             self.restore()
             raise KeyboardInterrupt
         self.received = signum
+        if self.on_signal is not None:
+            self.on_signal(signum)
+
+    def any_received(self) -> int:
+        """The signal any rank caught so far (0: none), shared: every rank must call it."""
+        self.shared = self.comm.allreduce(self.received, op=MPI.MAX)
+        return self.shared
 
     def after_step(self, result: StepResult, volume: float) -> None:
-        self.shared = self.comm.allreduce(self.received, op=MPI.MAX)
-        if self.shared:
+        if self.any_received():
             self.stop = ("interrupted", "interrupted", f"interrupted by {signal.Signals(self.shared).name} after "
                                                        f"the step to t = {result.t:.6g} s")
 

@@ -57,9 +57,11 @@ def output_expressions(model, names):
 
 class Run:
     def __init__(self, case, run_dir: Optional[Path] = None, comm=MPI.COMM_WORLD, quiet: bool = False,
-                 mesh_cache: Optional[Path] = None, model: Optional[Model] = None):
-        """model: a prebuilt Model (verification problems on their own meshes); else built from the case."""
-        self.case, self.comm, self.quiet = case, comm, quiet
+                 mesh_cache: Optional[Path] = None, model: Optional[Model] = None, resume_hint: bool = True):
+        """model: a prebuilt Model (verification problems on their own meshes); else built from the case.
+        resume_hint: an interrupted run says on stderr how to continue it (a fit's trials leave that to the fit,
+        whose own command continues it; run.log has the line either way)."""
+        self.case, self.comm, self.quiet, self.resume_hint = case, comm, quiet, resume_hint
         self.run_dir = Path(run_dir) if run_dir is not None else case.run_dir
         self.wall0 = wallclock.time()
         self.load0 = os.getloadavg()[0]          # what else the machine ran (the summary's cost context)
@@ -369,7 +371,7 @@ class Run:
             raise write_error
         if status == "interrupted":
             self.log(f"granflow: {message}; checkpoint written. Continue with: granflow run --resume {self.run_dir}",
-                     error=True)
+                     error=self.resume_hint)
             return 128 + signals.shared
         if status != "completed":
             self.log(f"granflow: run failed: {message}. Last good state: {self.run_dir / 'checkpoint'}", error=True)

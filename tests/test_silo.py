@@ -290,9 +290,81 @@ def test_fit_recovers_a_known_constant(tmp_path):
     result = json.loads((tmp_path / "fit" / "fit.json").read_text())
     assert abs(result["value"] - 2.0) / 2.0 < 0.02, result["value"]
     assert result["nrmse"] < 0.01 and len(result["trials"]) == result["cost"]["runs"] <= 20 and result["complete"]
+    assert result["converged"] and proc.stdout.splitlines()[-1].startswith("granflow fit: converged")
     assert all(t["points_used"] == len(samples) for t in result["trials"])
     assert (tmp_path / "fit" / "plots" / "fit.png").is_file()
     assert f"{result['value']:.4g}" in proc.stdout.splitlines()[-1]
     bad = run_cli(["fit", CASES / "silo_funnel.yaml", data, "--param", "physics.segregation_params.percolation.law"],
                   cwd=tmp_path, check=False)
     assert bad.returncode == 2 and "calibrates a number" in bad.stderr and not (tmp_path / "runs").exists()
+
+
+FIT_SHORT = ["--set", "operation.stop_fraction=0.1", "--set", "output.samples_mode=equal_mass",
+             "--set", "output.samples=6", "--set", "physics.segregation_params.percolation.law=thesis_linear"]
+
+
+def _curve(tmp_path):
+    data = tmp_path / "curve.csv"
+    data.write_text("# source: synthetic (a made-up rise, not measurements)\n"
+                    "fraction_discharged,normalized_fines_fraction\n0.03,1.0\n0.05,1.05\n0.07,1.1\n0.09,1.15\n")
+    return data
+
+
+def test_fit_refuses_a_constant_its_law_does_not_read_and_bounds_it_cannot_resolve(tmp_path):
+    """K under thesis_K_of_omega would run the same case at every trial: refused before any run, naming the
+    laws that read K; so are bounds whose resolution xtol (HI - LO) exceeds their lower end."""
+    data = _curve(tmp_path)
+    base = ["fit", CASES / "silo_funnel.yaml", data, "--out", tmp_path / "fit"] + COARSE[:-1]
+    proc = run_cli(base + ["--param", "physics.segregation_params.percolation.K"], cwd=tmp_path, check=False)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert "'thesis_K_of_omega'" in proc.stderr and "read by thesis_linear, thesis_power" in proc.stderr
+    proc = run_cli(base + ["--param", "physics.segregation_params.percolation.K_S", "--bounds", "1e-300,1e300"],
+                   cwd=tmp_path, check=False)
+    assert proc.returncode == 2 and "--bounds" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "fit").exists()
+
+
+def test_fit_stops_at_sigterm_and_the_same_command_continues_it(tmp_path):
+    """SIGTERM during the second trial: that trial ends at its step with a checkpoint, the fit exits 143 with
+    fit.json marked incomplete; the same command replays trial 1, resumes trial 2 and goes on. A search
+    stopped by --max-trials exits 1, says it did not converge, and equals an uninterrupted fit trial for trial."""
+    import signal
+    import subprocess
+    import time
+
+    from conftest import GRANFLOW
+
+    data = _curve(tmp_path)
+    fit = ["fit", CASES / "silo_funnel.yaml", data, "--param", "physics.segregation_params.percolation.K",
+           "--bounds", "1,4", "--max-trials", "3"] + COARSE[:-1] + FIT_SHORT
+    straight = run_cli(fit + ["--out", tmp_path / "straight"], cwd=tmp_path, check=False)
+    assert straight.returncode == 1 and "not converged" in straight.stdout.splitlines()[-1], straight.stdout
+    whole = json.loads((tmp_path / "straight" / "fit.json").read_text())
+    assert whole["complete"] and not whole["converged"] and len(whole["trials"]) == 3
+
+    out = tmp_path / "stopped"
+    cmd = GRANFLOW + [str(a) for a in fit + ["--out", out]]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        steps = out / "trial_02" / "steps.csv"
+        if steps.is_file() and len(steps.read_text().splitlines()) > 3:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, stdout + stderr
+    assert "Traceback" not in stderr and "interrupted by SIGTERM during trial 2" in stdout.splitlines()[-1], stdout
+    stopped = json.loads((out / "fit.json").read_text())
+    assert not stopped["complete"] and [t["status"] for t in stopped["trials"]] == ["completed", "interrupted"]
+
+    again = run_cli(fit + ["--out", out], cwd=tmp_path, check=False)
+    assert again.returncode == 1, again.stdout + again.stderr
+    assert "trial 1" in again.stdout and "from" in again.stdout.splitlines()[0]          # replayed, not rerun
+    assert "resumed from" in (out / "trial_02" / "run.log").read_text()
+    result = json.loads((out / "fit.json").read_text())
+    assert [t["value"] for t in result["trials"]] == [t["value"] for t in whole["trials"]]
+    for mine, theirs in zip(result["trials"], whole["trials"]):
+        assert mine["nrmse"] == pytest.approx(theirs["nrmse"], rel=1e-9, abs=1e-12)
+    moved = run_cli(fit + ["--set", "material.density=2000", "--out", out], cwd=tmp_path, check=False)
+    assert moved.returncode == 2 and "other inputs" in moved.stderr, moved.stderr

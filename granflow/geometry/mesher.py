@@ -14,6 +14,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from ..output.disk import replace_text
 from .shapes import BOUNDARY_IDS, DOMAIN_ID, Outline
 from .user_file import open_in_gmsh
 
@@ -179,7 +180,7 @@ def build_scene_mesh(outline: Outline, mesh_opts, cache_dir: Path, key: str, com
     from_cache = path.is_file()
     if comm.rank == 0 and not from_cache:
         generate_msh(outline, mesh_opts, path)
-        (Path(cache_dir) / f"mesh-{key}.json").write_text(json.dumps(outline.summary(), indent=2))
+        replace_text(Path(cache_dir) / f"mesh-{key}.json", json.dumps(outline.summary(), indent=2))
     comm.Barrier()
     mesh, cell_tags, facet_tags = load_msh(path, comm)
     if outline.offset != (0.0, 0.0):                 # a user tumbler: its rotation centre to the origin
@@ -202,7 +203,7 @@ def write_xdmf(scene: SceneMesh, path: Path) -> None:
         fenicsx.write_meshtags(xdmf, scene.facet_tags, mesh)
     if mesh.comm.rank == 0:
         names = {"boundaries": BOUNDARY_IDS, "domain": {"domain": DOMAIN_ID}}
-        Path(path).with_suffix(".tags.json").write_text(json.dumps(names, indent=2))
+        replace_text(Path(path).with_suffix(".tags.json"), json.dumps(names, indent=2))
 
 
 def mesh_measures(scene: SceneMesh) -> Dict[str, object]:

@@ -50,7 +50,7 @@ def writing(path: Union[str, Path], hdf5: bool = False):
 def replace_bytes(path: Union[str, Path], data: bytes) -> None:
     """path <- data, atomically (a temporary file, then a rename; the temporary is removed if it fails)."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")     # this process's own (sweep members share caches)
     with writing(path):
         try:
             with open(tmp, "wb") as f:

@@ -6,9 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Tuple
 
+from .disk import replace_text
+
 
 def replace_section(path, markers: Tuple[str, str], body: str) -> None:
     """Rewrite what lies between markers[0] and markers[1] in the file with body (ending in a newline)."""
     text = Path(path).read_text()
     start, end = text.index(markers[0]) + len(markers[0]), text.index(markers[1])
-    Path(path).write_text(text[:start] + "\n" + body + text[end:])
+    replace_text(path, text[:start] + "\n" + body + text[end:])
