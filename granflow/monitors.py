@@ -161,8 +161,9 @@ class StopSignal:
             self.on_signal(signum)
 
     def any_received(self) -> int:
-        """The signal any rank caught so far (0: none), shared: every rank must call it."""
-        self.shared = self.comm.allreduce(self.received, op=MPI.MAX)
+        """The signal any rank caught so far (0: none), shared: every rank must call it (comm None: this
+        process alone)."""
+        self.shared = self.received if self.comm is None else self.comm.allreduce(self.received, op=MPI.MAX)
         return self.shared
 
     def after_step(self, result: StepResult, volume: float) -> None:

@@ -2,7 +2,9 @@
 
 Every combination is validated before anything runs (a bad value stops the sweep naming the file and
 the key). Each run gets its own folder under the sweep folder; a folder whose summary says completed for
-the same resolved case is kept, so an interrupted sweep continues where it stopped. The sweep writes
+the same resolved case is kept, and one interrupted or killed with a checkpoint of that case is resumed,
+so an interrupted sweep continues where it stopped (SIGINT or SIGTERM stops the sweep and its running
+members at their steps, exit 128 + the signal, sweep.json marked incomplete). The sweep writes
 sweep.csv / sweep.json (one row per run: the varied values, status, cost and the scene's measures) and
 plots: silos the normalized fines fraction of every run against the fraction discharged, tumblers,
 when the rotation speed is varied, the mid-chord active depth against it with a fitted power law.
@@ -13,8 +15,10 @@ import concurrent.futures
 import itertools
 import json
 import math
+import signal
 import subprocess
 import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -24,6 +28,7 @@ import numpy as np
 from .case import CaseError, load_case
 from .geometry import check_mesh_size
 from .output import json_text
+from .output.disk import replace_text, writing
 from .output.table import write_rows
 
 
@@ -69,23 +74,63 @@ def plan(case_files: Sequence[str], vary: Sequence[str], common: Sequence[str], 
     return members
 
 
-def _done(member: Member) -> bool:
+def _state(member: Member) -> str:
+    """What the member's folder holds: 'done' (completed, this case), 'resumable' (this case, stopped with
+    a checkpoint: interrupted or killed), or 'new' (nothing, another case, or a failed run: run again)."""
     summary, case = member.folder / "summary.json", member.folder / "case.yaml"
-    if not summary.is_file() or not case.is_file():
-        return False
-    return json.loads(summary.read_text()).get("status") == "completed" and case.read_text() == member.resolved
+    if not case.is_file() or case.read_text() != member.resolved:
+        return "new"
+    try:
+        status = json.loads(summary.read_text()).get("status") if summary.is_file() else None
+    except (OSError, ValueError):
+        status = None
+    if status == "completed":
+        return "done"
+    if status in (None, "interrupted") and (member.folder / "checkpoint" / "state.json").is_file():
+        return "resumable"
+    return "new"
 
 
-def run_member(member: Member) -> int:
-    if _done(member):
-        return 0
-    cmd = [sys.executable, "-m", "granflow.cli", "run", str(member.case_file), "--quiet", "--out", str(member.folder),
-           "--overwrite"]
-    for o in member.overrides:
-        cmd += ["--set", o]
-    member.folder.mkdir(parents=True, exist_ok=True)
-    with open(member.folder / "sweep-run.out", "w") as log:
-        return subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+class Members:
+    """The member runs of a sweep, each a `granflow run` process in its own session (a Ctrl-C at the
+    terminal reaches the sweep alone, which passes it on once). After a signal no member starts, and the
+    running ones are sent it: each ends its step with a checkpoint, which the next sweep resumes from."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.running: Dict[str, subprocess.Popen] = {}
+        self.stopped = 0                  # the signal that stopped the sweep, 0 while running
+
+    def stop(self, signum: int) -> None:
+        with self.lock:
+            self.stopped = self.stopped or signum
+            for proc in self.running.values():
+                proc.send_signal(signum)
+
+    def run(self, member: Member) -> Optional[int]:
+        """The member's exit status (0 for one already done), None if the sweep stopped before it started."""
+        state = _state(member)
+        if state == "done":
+            return 0
+        cmd = [sys.executable, "-m", "granflow.cli", "run", "--quiet"]
+        if state == "resumable":                # its case.yaml is this member's case
+            cmd += ["--resume", str(member.folder)]
+        else:
+            cmd += [str(member.case_file), "--out", str(member.folder), "--overwrite"]
+            for o in member.overrides:
+                cmd += ["--set", o]
+        with writing(member.folder):
+            member.folder.mkdir(parents=True, exist_ok=True)
+        with writing(member.folder / "sweep-run.out"), open(member.folder / "sweep-run.out", "a") as log:
+            with self.lock:
+                if self.stopped:
+                    return None
+                proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+                self.running[member.folder.name] = proc
+            code = proc.wait()
+            with self.lock:
+                del self.running[member.folder.name]
+        return code
 
 
 def row_of(member: Member) -> Dict[str, object]:
@@ -128,10 +173,13 @@ def power_law(x: Sequence[float], y: Sequence[float]) -> Optional[Dict[str, floa
     return {"exponent": float(b), "prefactor": float(math.exp(log_a)), "points": len(pts)}
 
 
-def write_results(members: List[Member], out: Path) -> Dict[str, object]:
+def write_results(members: List[Member], out: Path, stopped: int = 0) -> Dict[str, object]:
+    """sweep.csv, sweep.json (complete: false, and what stopped it, after a signal) and the plots."""
     rows = [row_of(m) for m in members]
     write_rows(out / "sweep.csv", rows)
-    result: Dict[str, object] = {"runs": rows}
+    result: Dict[str, object] = {"complete": not stopped,
+                                 "stopped": f"interrupted by {signal.Signals(stopped).name}" if stopped else None,
+                                 "runs": rows}
     speed_key = "operation.rotation_speed"
     depth = [(m, r) for m, r in zip(members, rows)
              if speed_key in m.values and r.get("status") == "completed"
@@ -140,7 +188,7 @@ def write_results(members: List[Member], out: Path) -> Dict[str, object]:
         result["active_depth_scaling"] = active_depth_scaling(depth, speed_key, out)
     if any((m.folder / "samples.csv").is_file() for m in members):
         _plot_outlet(members, out)
-    (out / "sweep.json").write_text(json_text.dumps(result))
+    replace_text(out / "sweep.json", json_text.dumps(result))
     return result
 
 
@@ -201,31 +249,53 @@ def _plot_depth(q, hd, fit, result, out: Path) -> None:
     save(fig, out, "active_depth.png")
 
 
-def run_members(members: List[Member], jobs: int = 1) -> None:
+def run_members(members: List[Member], jobs: int = 1) -> int:
     """Runs the members (jobs at a time), a line per member as it ends: how many are done, its status and
-    wall time, and an estimate of the time left from the mean wall time so far."""
+    wall time, and an estimate of the time left from the mean wall time so far. SIGINT or SIGTERM stops
+    them (Members); returns that signal, 0 if none came."""
     import time
 
+    from .monitors import StopSignal
+
+    runs = Members()
+    signals = StopSignal(None, on_signal=runs.stop)
     start, done = time.time(), 0
-    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(run_member, m): m for m in members}
-        for fut in concurrent.futures.as_completed(futures):
-            done += 1
-            m, code = futures[fut], fut.result()
-            summary = m.folder / "summary.json"
-            status = json.loads(summary.read_text()).get("status", "?") if summary.is_file() else "no summary"
-            elapsed = time.time() - start
-            left = elapsed / done * (len(members) - done)
-            print(f"  [{done}/{len(members)}] {m.folder.name}: {status} (exit {code}); {elapsed:.0f} s so far, "
-                  f"about {left:.0f} s left", flush=True)
+    try:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+            futures = {pool.submit(runs.run, m): m for m in members}
+            for fut in concurrent.futures.as_completed(futures):
+                m, code = futures[fut], fut.result()
+                if code is None:
+                    continue
+                done += 1
+                summary = m.folder / "summary.json"
+                try:
+                    status = json.loads(summary.read_text()).get("status", "?") if summary.is_file() else "no summary"
+                except (OSError, ValueError):
+                    status = "unreadable summary"
+                elapsed = time.time() - start
+                left = elapsed / done * (len(members) - done)
+                print(f"  [{done}/{len(members)}] {m.folder.name}: {status} (exit {code}); {elapsed:.0f} s so far, "
+                      + ("stopping" if runs.stopped else f"about {left:.0f} s left"), flush=True)
+    finally:
+        signals.restore()
+    return runs.stopped
 
 
 def sweep(case_files: Sequence[str], vary: Sequence[str], common: Sequence[str], out: Path, jobs: int = 1) -> int:
+    """Exit status: 0 every member completed, 1 some did not, 2 bad input, 128 + the signal that stopped it."""
+    if jobs < 1:
+        raise CaseError("--jobs", "", f"{jobs}: the number of runs at a time, at least 1")
     members = plan(case_files, vary, common, out)      # validates everything first
-    out.mkdir(parents=True, exist_ok=True)
+    with writing(out):
+        out.mkdir(parents=True, exist_ok=True)
     print(f"granflow sweep: {len(members)} runs in {out}", flush=True)
-    run_members(members, jobs)
-    result = write_results(members, out)
+    stopped = run_members(members, jobs)
+    result = write_results(members, out, stopped)
+    if stopped:
+        print(f"granflow sweep: interrupted by {signal.Signals(stopped).name}: the running members stopped with "
+              f"their checkpoints; the same command resumes them; table so far {out / 'sweep.csv'}", flush=True)
+        return 128 + stopped
     failed = [r["run"] for r in result["runs"] if r.get("status") != "completed"]
     print(f"granflow sweep: {len(members) - len(failed)} of {len(members)} completed; table {out / 'sweep.csv'}")
     return 0 if not failed else 1

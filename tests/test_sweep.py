@@ -57,3 +57,48 @@ def test_a_malformed_vary_is_an_error_not_a_traceback(tmp_path):
                    cwd=tmp_path, check=False)
     assert proc.returncode == 2 and "--vary" in proc.stderr and "KEY.PATH=V1,V2" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_a_sweep_stops_at_ctrl_c_with_its_members_and_the_same_command_resumes_them(tmp_path):
+    """SIGINT to the sweep (the terminal's Ctrl-C reaches it alone: members run in their own sessions) is
+    passed on once to the running members, which end their step with a checkpoint; the sweep exits 130 with
+    one line and sweep.json marked incomplete, no traceback. The same command resumes both members from
+    their checkpoints (run.log says so) to the end. --jobs 0 and -1 are refused."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    from conftest import GRANFLOW
+
+    out = tmp_path / "sweep"
+    common = [a for a in COARSE_DRUM if a != "--quiet"] + ["--set", "time.end_time=0.6"]
+    args = ["sweep", CASES / "drum.yaml", "--vary", "operation.rotation_speed=0.3,-0.6", "--out", out,
+            "--jobs", "2"] + common
+    folders = [out / "drum__rotation_speed-0.3", out / "drum__rotation_speed--0.6"]
+    proc = subprocess.Popen(GRANFLOW + [str(a) for a in args], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not all((f / "steps.csv").is_file() and
+                                             len((f / "steps.csv").read_text().splitlines()) > 3 for f in folders):
+        time.sleep(0.1)
+    for f in folders:            # each member (its pid in its lock) runs in a session of its own
+        member = int((f / ".granflow.lock").read_text().split()[0])
+        assert os.getsid(member) != os.getsid(proc.pid)
+    os.killpg(proc.pid, signal.SIGINT)          # as a terminal's Ctrl-C: to the sweep's whole process group
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stdout + stderr
+    assert "Traceback" not in stdout + stderr and "interrupted by SIGINT" in stdout.splitlines()[-1], stdout
+    result = json.loads((out / "sweep.json").read_text())
+    assert not result["complete"] and result["stopped"] == "interrupted by SIGINT"
+    for f in folders:
+        summary = json.loads((f / "summary.json").read_text())
+        assert summary["status"] == "interrupted" and summary["time"] < 0.6, summary["status"]
+    run_cli(args, cwd=tmp_path)
+    for f in folders:
+        assert "resumed from" in (f / "run.log").read_text()
+        assert json.loads((f / "summary.json").read_text())["status"] == "completed"
+    assert json.loads((out / "sweep.json").read_text())["complete"]
+    for jobs in ("0", "-1"):
+        bad = run_cli(args[:-len(common) - 1] + [jobs] + common, cwd=tmp_path, check=False)
+        assert bad.returncode == 2 and "--jobs" in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
