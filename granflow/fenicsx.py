@@ -268,8 +268,10 @@ def release() -> str:
 def stack() -> str:
     """One line naming the installed stack (install.sh prints it; summary.json keeps it)."""
     import dolfinx
-    import gmsh
+
     from . import __version__
+    from .geometry.gmsh_api import module
+    gmsh = module()
     petsc = ".".join(str(v) for v in PETSc.Sys.getVersion())
     return f"dolfinx {dolfinx.__version__} | PETSc {petsc} | gmsh {gmsh.__version__} | granflow {__version__}"
 

@@ -399,3 +399,61 @@ def test_a_failed_factorisation_names_mumps_error_and_the_option(tmp_path):
     assert "a smaller step cannot mend" in proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["steps"] == 0 and summary["rejected_steps"] == 1
+
+
+def _signal_when(tmp_path, args, ready, signals, gap=0.3):
+    """`granflow run ARGS` sent `signals` (gap seconds apart) once ready(out) holds; (process, stdout, stderr)."""
+    import sys
+    import time
+
+    cmd = [sys.executable, "-m", "granflow.cli", "run"] + [str(a) for a in args]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    deadline = time.time() + 300
+    while time.time() < deadline and not ready() and proc.poll() is None:
+        time.sleep(0.02)
+    for signum in signals:
+        time.sleep(gap)
+        proc.send_signal(signum)
+    stdout, stderr = proc.communicate(timeout=300)
+    return proc, stdout, stderr
+
+
+def test_ctrl_c_while_meshing_is_one_line(tmp_path):
+    """Ctrl-C while gmsh meshes (a fine silo mesh, seconds of meshing; the signal 0.3 s after the run
+    folder's lock appears, before any cell count is printed): gmsh does not take SIGINT away, the run ends
+    with one line naming what it was doing, exit 130, the lock released and no partial mesh left."""
+    import signal
+
+    out = tmp_path / "fine"
+    args = [CASES / "silo_funnel.yaml", "--out", out, "--set", "scene.mesh.size=0.0005",
+            "--set", "scene.mesh.max_cells=2000000"]
+    proc, stdout, stderr = _signal_when(tmp_path, args, lambda: (out / ".granflow.lock").is_file(), [signal.SIGINT])
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert proc.returncode == 130, stdout + stderr
+    assert lines == ["granflow: interrupted by SIGINT while meshing and compiling the forms"], stderr
+    assert "cells" not in stdout and not (out / ".granflow.lock").exists()
+    assert not list(tmp_path.rglob("*.tmp.msh"))
+
+
+def test_a_second_ctrl_c_stops_at_once_with_one_line(tmp_path):
+    """The first Ctrl-C asks the run to end its step; a second one stops it at once: no traceback, exit 130,
+    one line naming the last checkpoint, or, where the second comes after the step ended (these steps are
+    short), the run's own line and one saying the reports were interrupted."""
+    import signal
+
+    out = tmp_path / "twice"
+    args = [CASES / "drum.yaml", "--out", out, "--set", "time.end_time=5", "--set", "output.checkpoint_steps=2"] \
+        + COARSE_DRUM
+    steps = out / "steps.csv"
+    proc, stdout, stderr = _signal_when(tmp_path, args, lambda: steps.is_file() and
+                                        len(steps.read_text().splitlines()) > 4, [signal.SIGINT, signal.SIGINT],
+                                        gap=0.05)
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert proc.returncode == 130 and "Traceback" not in stderr, stderr
+    assert f"granflow run --resume {out}" in lines[-1], stderr
+    if len(lines) == 1:
+        assert lines[0].startswith("granflow: interrupted by SIGINT during the run"), stderr
+    else:
+        assert len(lines) == 2 and "checkpoint written" in lines[0], stderr
+        assert lines[1].startswith("granflow: interrupted by SIGINT while writing the views and reports"), stderr

@@ -66,7 +66,8 @@ def check_mesh_size(case) -> int:
 
 
 def build_mesh(case, comm, cache_dir: Optional[Path] = None) -> SceneMesh:
-    import gmsh
+    from .gmsh_api import module
+    gmsh = module()
 
     cache = Path(cache_dir) if cache_dir is not None else Path("meshes") / case.name
     # gmsh's version is part of the key: another gmsh meshes the same scene differently (4.8 and 4.13 differ)

@@ -88,11 +88,9 @@ def tag_boundaries(mesh, markers: Dict[str, object]):
 
 def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
     """Build the outline in gmsh, mesh it with triangles and write `path` (.msh). Rank 0 only."""
-    import gmsh
+    from .gmsh_api import session
 
-    gmsh.initialize()
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
+    with session() as gmsh:
         gmsh.model.add(outline.family)
         geo = gmsh.model.geo
         h = mesh_opts.size
@@ -138,10 +136,11 @@ def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
         # a name of this process's own: sweep members building the same cached mesh at once must not
         # move each other's file away (the atomic replace leaves one complete copy either way)
         tmp = path.with_suffix(f".{os.getpid()}.tmp.msh")
-        gmsh.write(str(tmp))
-        tmp.replace(path)
-    finally:
-        gmsh.finalize()
+        try:
+            gmsh.write(str(tmp))
+            tmp.replace(path)
+        finally:
+            tmp.unlink(missing_ok=True)
 
 
 def _file_curves(model) -> Dict[str, list]:
@@ -156,19 +155,15 @@ def _file_curves(model) -> Dict[str, list]:
 def load_msh(path: Path, comm) -> tuple:
     """Read a .msh on rank 0 with gmsh and distribute it (one path on every release: 0.5.2's read_from_msh is
     broken)."""
-    import gmsh
+    import contextlib
 
     from .. import fenicsx
+    from .gmsh_api import module, session
 
-    if comm.rank == 0:
-        gmsh.initialize()
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.merge(str(path))
-    try:
-        mesh, cell_tags, facet_tags = fenicsx.gmsh_to_mesh(gmsh.model, comm, 0, gdim=2)
-    finally:
+    with session() if comm.rank == 0 else contextlib.nullcontext(module()) as gmsh:
         if comm.rank == 0:
-            gmsh.finalize()
+            gmsh.merge(str(path))
+        mesh, cell_tags, facet_tags = fenicsx.gmsh_to_mesh(gmsh.model, comm, 0, gdim=2)
     cell_tags.name = "domain"
     facet_tags.name = "boundaries"
     return mesh, cell_tags, facet_tags

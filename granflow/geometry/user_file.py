@@ -53,11 +53,9 @@ def outline(g, axisymmetric: bool, finest_size: float) -> Outline:
 def _read(path: str, mtime_ns: int, equipment: str, axisymmetric: bool,
           finest_size: float) -> Tuple[Tuple[Tuple[float, float], ...], Tuple[str, ...]]:
     """(vertices, edge names) of the file's boundary loop, counter-clockwise; cached per file version."""
-    import gmsh
+    from .gmsh_api import session
 
-    gmsh.initialize(readConfigFiles=False)
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
+    with session(readConfigFiles=False) as gmsh:
         try:
             open_in_gmsh(gmsh, path)
         except Exception as exc:                       # gmsh raises a bare Exception with its last error
@@ -83,8 +81,6 @@ def _read(path: str, mtime_ns: int, equipment: str, axisymmetric: bool,
                                         "curve group: name every boundary, one of "
                                         + ", ".join(ALLOWED[equipment]))
         points = {c: _sample(model, c, finest_size) for c in boundary}
-    finally:
-        gmsh.finalize()
     vertices, edge_names = _loop(points, names)
     if polygon_area(vertices) < 0:                     # clockwise: reverse, keeping each edge's name
         n = len(vertices)
