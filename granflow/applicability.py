@@ -23,7 +23,8 @@ MOTIONS = ((1e-4, "slumping"), (1e-2, "rolling"), (1e-1, "cascading"), (1.0, "ca
            (math.inf, "centrifuging"))
 JAMMING_WIDTH = 5.0          # outlet width over grain diameter below which jams are frequent (Zuriguel 2005)
 
-WHY = {"slumping": "it slumps in discrete avalanches, where the model's flow is continuous",
+WHY = {"at rest": "the bed only settles, with no transverse motion to predict",
+       "slumping": "it slumps in discrete avalanches, where the model's flow is continuous",
        "cataracting": "grains leave it in free flight, which a dense-flow model does not describe",
        "centrifuging": "it rides round with the wall, with no free-surface flow"}
 
@@ -51,7 +52,8 @@ def case_warnings(case) -> List[str]:
         motion = tumbler_motion(fr)
         if motion in WHY:
             out.append(f"operation.rotation_speed {case.operation.rotation_speed:g} rad/s gives a Froude number "
-                       f"Omega^2 R/g = {fr:.3g}, a {motion} bed (Mellmann 2001): {WHY[motion]}; the model is "
+                       f"Omega^2 R/g = {fr:.3g}, {'a bed at rest' if fr == 0 else f'a {motion} bed (Mellmann 2001)'}: "
+                       f"{WHY[motion]}; the model is "
                        f"built for rolling and cascading beds, {MOTIONS[0][0]:g} <= Fr < {MOTIONS[2][0]:g}")
     elif case.is_silo:
         width, d = scene_outline(case).outlet()[1], case.material.diameter

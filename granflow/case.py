@@ -368,7 +368,7 @@ def resolve(raw: Dict[str, Any], source: str = "<case>") -> Case:
     case = CaseDraft(_resolve_table(source, "", raw, schema.ROOT, geometry))
     _check_family_keys(source, "", raw, schema.ROOT, case)
     _derived_defaults(case)
-    _cross_checks(case, source)
+    _cross_checks(case, source, set(_flat(raw)))
     return freeze(case, schema.ROOT, geometry, base=Case, source=source)
 
 
@@ -573,9 +573,15 @@ def _derived_defaults(case: CaseDraft) -> None:
         op["fill_omega"] = ph.segregation_params.omega0
 
 
-def _cross_checks(case: CaseDraft, source: str) -> None:
+def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> None:
+    """given: the dotted keys the case file and --set gave (a conflict is blamed on those, not on defaults)."""
     def fail(path: str, message: str):
         raise CaseError(source, path, message)
+
+    def blame(*keys: str) -> str:
+        """The keys of a violated relation that the user gave (all of them if none was given)."""
+        mine = [k for k in keys if given is None or k in given]
+        return ", ".join(mine or keys)
 
     sc, g, mat, ph = case.scene, case.scene.geometry, case.material, case.physics
     name = case.name
@@ -685,9 +691,14 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
         fail("physics.interface", "a discharging silo has a moving free surface: must be true")
 
     t = case.time
+    if not t.dt_min <= t.dt_max:
+        fail(blame("time.dt_min", "time.dt_max"), f"time.dt_min ({t.dt_min:g} s) must not exceed time.dt_max "
+             f"({t.dt_max:g} s)")
     if not t.dt_min <= t.dt_initial <= t.dt_max:
-        fail("time.dt_initial", f"must satisfy time.dt_min ({t.dt_min:g}) <= dt_initial <= time.dt_max "
-             f"({t.dt_max:g})")
+        low = t.dt_initial < t.dt_min
+        fail(blame("time.dt_initial", "time.dt_min" if low else "time.dt_max"),
+             f"must satisfy time.dt_min ({t.dt_min:g} s) <= time.dt_initial ({t.dt_initial:g} s) <= time.dt_max "
+             f"({t.dt_max:g} s)")
     if case.output.interval < t.dt_min:
         fail("output.interval", f"must be at least time.dt_min ({t.dt_min:g} s): a step is never longer than the "
              "output interval")
@@ -699,11 +710,7 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
     if not ph.interface and "phi" in case.output.fields:
         fail("output.fields", "'phi' needs physics.interface: true")
     if case.output.data is not None:
-        data = Path(case.output.data)
-        if not data.is_absolute() and not data.is_file():
-            data = Path(source).parent / data
-        if not data.is_file():
-            fail("output.data", f"no such file {case.output.data!r}")
+        data = named_file(source, "output.data", case.output.data)
         columns = (("fraction_discharged", "normalized_fines_fraction") if case.is_silo
                    else ("fraction", "depth", "u_parallel"))
         try:
@@ -711,6 +718,19 @@ def _cross_checks(case: CaseDraft, source: str) -> None:
         except (KeyError, ValueError) as exc:
             fail("output.data", str(exc).strip("'\""))
         case.output["data"] = str(data)
+
+
+def named_file(source: str, key: str, name: str) -> Path:
+    """The file a case's key names: as given (from the working folder), or else relative to the case file's
+    folder. A folder, or no file at either place, is an error naming the key and the places looked at."""
+    path = Path(name)
+    places = [path] if path.is_absolute() else [path, Path(source).parent / path]
+    found = next((p for p in places if p.is_file()), None)
+    if found is not None:
+        return found
+    if any(p.is_dir() for p in places):
+        raise CaseError(source, key, f"{name!r} is a folder, not a file")
+    raise CaseError(source, key, f"no such file {name!r} (looked for {' and '.join(str(p) for p in places)})")
 
 
 WHY_BEVERLOO = {"beverloo": "outlet_mode beverloo imposes that law's rate",
@@ -740,11 +760,7 @@ def _check_user_geometry(case: CaseDraft, source: str) -> None:
     from .geometry.user_file import FileGeometryError
 
     sc, g = case.scene, case.scene.geometry
-    path = Path(g.file)
-    if not path.is_absolute() and not path.is_file():
-        path = Path(source).parent / path
-    if not path.is_file():
-        raise CaseError(source, "scene.geometry.file", f"no such file {g.file!r}")
+    path = named_file(source, "scene.geometry.file", g.file)
     if path.suffix != ".geo":
         raise CaseError(source, "scene.geometry.file", f"{g.file!r}: a gmsh .geo file is needed (its physical "
                         "curves name the boundaries); a .msh cannot take the case's element sizes")

@@ -41,7 +41,8 @@ def test_shipped_cases_lie_in_range(path):
     assert case_warnings(load_case(path)) == []
 
 
-@pytest.mark.parametrize("speed, motion", [(0.02, "slumping"), (3.5, "cataracting"), (-12.0, "centrifuging")])
+@pytest.mark.parametrize("speed, motion", [(0.0, "at rest"), (1e-9, "slumping"), (0.02, "slumping"),
+                                           (3.5, "cataracting"), (-12.0, "centrifuging")])
 def test_a_drum_outside_rolling_and_cascading_is_warned_of(speed, motion):
     case = load_case(CASES / "drum.yaml", [f"operation.rotation_speed={speed}"])
     (text,) = case_warnings(case)

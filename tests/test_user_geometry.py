@@ -113,7 +113,7 @@ def test_broken_files_are_refused_with_the_reason(tmp_path, geo, equipment, word
 
 
 def test_missing_keys_and_files(tmp_path):
-    """A gmsh case needs its file, a bulk element size and the fill its equipment uses; a .msh is refused
+    """A gmsh case needs its file (not a folder), a bulk element size and the fill its equipment uses; a .msh is refused
     (it cannot take the case's sizes); the CLI exits 2 with the message."""
     path = _case(tmp_path, GOOD + GROUPS)
     text = path.read_text()
@@ -126,6 +126,10 @@ def test_missing_keys_and_files(tmp_path):
         path.write_text(text.replace(old, new))
         with pytest.raises(CaseError, match=key.replace(".", r"\.")):
             load_case(path)
+    (tmp_path / "a_folder.geo").mkdir()
+    path.write_text(text.replace("shape.geo", "a_folder.geo"))
+    with pytest.raises(CaseError, match="'a_folder.geo' is a folder, not a file"):
+        load_case(path)
     (tmp_path / "shape.msh").write_text("$MeshFormat\n")
     path.write_text(text.replace("shape.geo", "shape.msh"))
     with pytest.raises(CaseError, match=r"\.geo file is needed"):
