@@ -255,6 +255,17 @@ def mpirun(ranks: int):
     return [exe, "-n", str(ranks), "-genv", "OPENBLAS_NUM_THREADS", "1"]       # MPICH's Hydra
 
 
+# What an MPI launcher sets in each process it starts (Open MPI, PMIx, MPICH's Hydra).
+LAUNCHER_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE")
+
+
+def under_launcher() -> bool:
+    """This process was started by mpirun (even -n 1): its terminal, if it has one, is the launcher's pty,
+    whatever mpirun's own output goes to (a redirected log too)."""
+    import os
+    return any(v in os.environ for v in LAUNCHER_VARIABLES)
+
+
 # -- the releases ----------------------------------------------------------------------------------------
 # the dolfinx releases granflow is tested on (docs/platforms.md): Debian 12's, Debian 13's, PyPI's wheel
 RELEASES = ("0.5", "0.9", "0.11")

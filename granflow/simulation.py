@@ -18,7 +18,7 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
-from . import frames
+from . import fenicsx, frames
 from .applicability import case_warnings
 from .geometry import build_mesh
 from .output import checkpoint
@@ -62,6 +62,9 @@ class Run:
         resume_hint: an interrupted run says on stderr how to continue it (a fit's trials leave that to the fit,
         whose own command continues it; run.log has the line either way)."""
         self.case, self.comm, self.quiet, self.resume_hint = case, comm, quiet, resume_hint
+        if model is None and not quiet and comm.rank == 0:     # the silence of a new case's first seconds, named
+            print(f"granflow run {case.name}: building the mesh and compiling the forms (a new form is compiled "
+                  "once, then cached)", flush=True)
         self.run_dir = Path(run_dir) if run_dir is not None else case.run_dir
         self.wall0 = wallclock.time()
         self.load0 = os.getloadavg()[0]          # what else the machine ran (the summary's cost context)
@@ -400,7 +403,9 @@ class Run:
             return
         now = wallclock.time()
         self._pace.append((now, t, discharged))
-        tty = sys.stdout.isatty()
+        # in place on a terminal; whole lines into a file, a pipe, or under mpirun (Open MPI hands its ranks a pty
+        # even when mpirun's own output is redirected to a log)
+        tty = sys.stdout.isatty() and not fenicsx.under_launcher()
         if not tty and now - self._last_progress < PROGRESS_SECONDS:
             return
         self._last_progress = now

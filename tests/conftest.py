@@ -21,9 +21,12 @@ def mpirun(n: int):
     return cmd
 
 
-def run_cli(args, cwd, ranks=1, check=True, timeout=900):
+def run_cli(args, cwd, ranks=1, check=True, timeout=900, binary=False):
+    """`granflow ARGS` (under mpirun for ranks > 1); binary: stdout and stderr as bytes, as written ("\r" kept).
+    The environment passed is Python's os.environ: this process's MPI has set variables in the C environment
+    that would confuse a new mpirun."""
     cmd = (mpirun(ranks) if ranks > 1 else []) + GRANFLOW + [str(a) for a in args]
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=not binary, timeout=timeout,
                           env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
     if check and proc.returncode != 0:
         raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")

@@ -78,10 +78,17 @@ def test_restart_matches_uninterrupted(tmp_path, element):
 @pytest.mark.mpi
 @pytest.mark.parametrize("element", ["taylor_hood", "equal_order"])
 def test_serial_and_two_ranks_agree(tmp_path, element):
-    """equal_order also projects the pressure's gradient across the ranks' shared vertices (M1s)."""
+    """equal_order also projects the pressure's gradient across the ranks' shared vertices (M1s). Under
+    mpirun the progress is whole lines, never rewritten with carriage returns (Open MPI gives the ranks a
+    pty even when its own output is a pipe, as here)."""
     extra = ["--set", f"solver.flow_element={element}"]
     serial = last_fields(drum_run(tmp_path, "serial", 0.2, extra=extra))
-    parallel = last_fields(drum_run(tmp_path, "parallel", 0.2, ranks=2, extra=extra))
+    folder = tmp_path / "parallel"
+    args = [a for a in COARSE_DRUM if a != "--quiet"] + extra
+    proc = run_cli(["run", CASES / "drum.yaml", "--out", folder, "--set", "time.end_time=0.2"] + args, cwd=tmp_path,
+                   ranks=2, binary=True)
+    assert b"\r" not in proc.stdout and b"\nt = " in proc.stdout, proc.stdout.decode()
+    parallel = last_fields(folder)
     assert json.loads((tmp_path / "parallel" / "summary.json").read_text())["ranks"] == 2
     for name in ("u", "p", "theta", "phi"):
         assert set(serial[name]) == set(parallel[name]), name
