@@ -73,8 +73,10 @@ def _number(v):
 def read_csv(path):
     """A CSV table (a run's log, the DEM's files: '#' lines are comments) as rows of numbers, a text column's
     entries left as text."""
+    from granflow.output.table import bare
     with open(path) as f:
-        return [{k: _number(v) for k, v in r.items()} for r in csv.DictReader(l for l in f if not l.startswith("#"))]
+        return [{bare(k): _number(v) for k, v in r.items()}
+                for r in csv.DictReader(l for l in f if not l.startswith("#"))]
 
 
 def write_table(name: str, rows, extra=None) -> None:

@@ -8,7 +8,6 @@ Writes results/free_orifice_<law>.{csv,json}.
         [--set KEY=VALUE ...] [--collect]
 """
 import argparse
-import csv
 import json
 import math
 from pathlib import Path
@@ -16,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from _results import DEM_SILO_STEPS_BEFORE, OUT, ROOT, WALL_PENALTY_ON_MIXTURE, run_granflow, write_table
+
+from granflow.output.table import read_rows
 
 CASE = ROOT / "cases" / "dem_silo_flat.yaml"
 # time.dt_max 0.01 s (the case's before 3ac86a2): the rate is fitted over a 0.4 s window of the outlet log's rows,
@@ -25,8 +26,7 @@ BASE = ["physics.segregation=false", "material.mixture_diameter=false", "scene.m
 
 
 def rate(folder: Path, window):
-    with open(folder / "outlet.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_rows(folder / "outlet.csv")
     t = np.array([float(r["t"]) for r in rows])
     m = np.array([float(r["cumulative_mass"]) for r in rows])
     sel = (t >= window[0]) & (t <= window[1])

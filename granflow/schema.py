@@ -649,6 +649,20 @@ def geometry_table(family: str, regime: Optional[str]) -> Dict[str, Param]:
     return table
 
 
+def param_at(key: str) -> Optional[Param]:
+    """The Param of a dotted case key (scene.geometry.<key>: the first family that has it), None for a key
+    that is not one (or a section)."""
+    node: Any = ROOT
+    for part in key.split("."):
+        if node == "GEOMETRY":
+            node = next((GEOMETRY[f][part] for f in FAMILIES if part in GEOMETRY[f]), None)
+        elif isinstance(node, dict):
+            node = node.get(part)
+        else:
+            return None
+    return node if isinstance(node, Param) else None
+
+
 def markdown_reference() -> str:
     """The case reference (docs/case-reference.md), generated from this schema."""
     lines = ["| key | type / allowed | default | unit | meaning | source |", "|---|---|---|---|---|---|"]

@@ -31,3 +31,19 @@ def run_cli(args, cwd, ranks=1, check=True, timeout=900, binary=False):
     if check and proc.returncode != 0:
         raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     return proc
+
+
+def assert_headers_name_units(folder):
+    """Every CSV a run (or sweep) wrote names each column's unit in its header, `t [s]`, or is a text column
+    named alone; none is a column output.table.UNITS does not know."""
+    from granflow.output.table import bare, known, unit
+
+    tables = sorted(Path(folder).rglob("*.csv"))
+    assert tables, folder
+    for path in tables:
+        with open(path) as f:
+            headings = f.readline().rstrip("\n").split(",")
+        for h in headings:
+            name = bare(h)
+            assert known(name), f"{path.name}: column {name!r} has no unit in output/table.py's UNITS"
+            assert h == (f"{name} [{unit(name)}]" if unit(name) else name), (path.name, h)

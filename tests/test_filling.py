@@ -1,7 +1,6 @@
 """A silo's stages (operation.stages: fill, rest, discharge): the case's refusals, the schedule, and a
 coarse run that fills an empty silo from its feed, rests and discharges, whose granular and fines masses
 balance against the feed and then against the outlet log."""
-import csv
 import json
 import math
 
@@ -11,6 +10,7 @@ from conftest import CASES, run_cli
 from granflow.case import CaseError, load_case
 from granflow.geometry import scene_outline
 from granflow.stages import fill_volume, schedule
+from granflow.output.table import read_rows
 
 FILL = ["operation.stages=[fill, rest, discharge]", "operation.fill_rate=2e-5", "operation.fill_width=0.012"]
 
@@ -100,8 +100,7 @@ def test_fill_rest_discharge_end_to_end(tmp_path):
     run = tmp_path / "run"
     summary = json.loads((run / "summary.json").read_text())
     assert summary["status"] == "completed", summary["message"]
-    with open(run / "steps.csv") as f:
-        steps = list(csv.DictReader(f))
+    steps = read_rows(run / "steps.csv")
     stages = [r["stage"] for r in steps]
     assert stages == sorted(stages, key=["fill", "rest", "discharge"].index) and set(stages) == {"fill", "rest", "discharge"}
     times = [float(r["t"]) for r in steps]
@@ -119,8 +118,7 @@ def test_fill_rest_discharge_end_to_end(tmp_path):
     assert abs(balance["relative_error"]) < 1e-5 and abs(summary["fines_balance"]["relative_error"]) < 1e-5
     assert balance["initial_mass"] == pytest.approx(fill["granular_balance"]["inside_mass"], rel=1e-5)
     assert balance["discharged_mass"] > 0
-    with open(run / "samples.csv") as f:
-        sample = next(csv.DictReader(f))
+    sample = read_rows(run / "samples.csv")[0]
     assert float(sample["normalized_fines_fraction"]) == pytest.approx(float(sample["fines_fraction"]) / 0.3, rel=1e-12)
     heap = json.loads((run / "heap.json").read_text())
     assert heap["t"] == pytest.approx(t_open, abs=1e-9) and math.isfinite(heap["angle_mean_deg"])

@@ -2,7 +2,6 @@
 
 Disk R = 0.15 at (0.5, 0.75) in the unit square. Errors: the area inside phi = 1/2 (exact for the P1
 field) against pi R^2, and the shape error int |H(phi - 1/2) - H_exact| dx (L1), on three meshes."""
-import csv
 import math
 
 import numpy as np
@@ -18,6 +17,7 @@ from granflow.postprocess.fields import superlevel_area
 from granflow.simulation import Run
 
 from verification import rectangle_scene, tumbler_case
+from granflow.output.table import read_rows
 
 R, CENTRE = 0.15, (0.5, 0.75)
 
@@ -61,8 +61,7 @@ def solve_disk(n, velocity, t_end, reverse_at=None, tmp_path=None):
     area = enclosed_area(phi)
     # int phi of every accepted state (steps.csv's granular_volume) and of the last one
     mass0 = run_mass0(model, disk)
-    with open(tmp_path / f"run{n}" / "steps.csv") as f:
-        masses = [float(row["granular_volume"]) for row in csv.DictReader(f)] + [integral(phi)]
+    masses = [float(row["granular_volume"]) for row in read_rows(tmp_path / f"run{n}" / "steps.csv")] + [integral(phi)]
     return {"n": n, "area_error": abs(area - math.pi * R ** 2) / (math.pi * R ** 2),
             "shape_error": integral(abs(inside - exact)),
             "mass_error": max(abs(m - mass0) for m in masses) / integral(exact), "steps": len(masses) - 1}

@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import CASES, run_cli
+from conftest import CASES, assert_headers_name_units, run_cli
 
 from granflow.case import load_case
 from granflow.output.table import read_rows
@@ -55,6 +55,7 @@ def test_run_outputs(tmp_path):
     assert 0 < summary["cpu_time"] and machine["cpus"] >= 1 and machine["load_average_end"] >= 0 and machine["cpu"]
     assert summary["warnings"] == []
     assert (out / "case.yaml").is_file() and (out / "steps.csv").is_file()
+    assert_headers_name_units(out)
     fields = last_fields(out)
     assert set(fields) == {"u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number"}
     for name, values in fields.items():
@@ -100,13 +101,12 @@ def test_serial_and_two_ranks_agree(tmp_path, element):
 def test_error_controlled_steps_agree_on_two_ranks(tmp_path):
     """time.error_tolerance reduces its estimate over the ranks: serial and 2 ranks take the same steps,
     estimate the same errors and end in the same state."""
-    import csv
     extra = ["--set", "time.dt_max=0.05", "--set", "time.dt_min=1e-5", "--set", "time.error_tolerance=1e-3"]
     runs = [drum_run(tmp_path, name, 0.2, ranks=r, extra=extra) for name, r in (("serial", 1), ("parallel", 2))]
     logs = []
     for out in runs:
-        with open(out / "steps.csv") as f:
-            logs.append([(float(r["dt"]), float(r["local_error"]) if r["local_error"] else None) for r in csv.DictReader(f)])
+        logs.append([(float(r["dt"]), float(r["local_error"]) if r["local_error"] else None)
+                     for r in read_rows(out / "steps.csv")])
     assert len(logs[0]) == len(logs[1]) and len(logs[0]) > 3
     assert any(e is not None for _, e in logs[0])
     for (dt_a, e_a), (dt_b, e_b) in zip(*logs):

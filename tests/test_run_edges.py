@@ -10,6 +10,7 @@ from conftest import CASES, run_cli
 
 from granflow.case import load_case
 from test_run_cli import COARSE_DRUM, drum_run
+from granflow.output.table import read_rows
 
 
 def test_a_folder_with_a_run_is_refused_and_overwrite_keeps_the_users_files(tmp_path):
@@ -264,7 +265,6 @@ def test_a_full_disk_is_a_message_and_keeps_the_last_checkpoint(tmp_path):
 def test_a_resumed_run_is_one_record_of_the_whole_run(tmp_path):
     """A run killed after its checkpoint logged steps past it; resumed, steps.csv and outlet.csv hold each
     step once (as an uninterrupted run's), and summary.json's step statistics and cost cover the whole run."""
-    import csv
     import shutil
 
     silo = ["--set", "scene.mesh.size=0.008", "--set", "scene.mesh.outlet_size=0.003", "--set", "output.interval=0.25",
@@ -281,8 +281,7 @@ def test_a_resumed_run_is_one_record_of_the_whole_run(tmp_path):
     run_cli(["run", CASES / "silo_funnel.yaml", "--resume", part, "--set", "time.end_time=0.6"] + silo, cwd=tmp_path)
 
     def rows(folder, name):
-        with open(folder / name) as f:
-            return list(csv.DictReader(f))
+        return read_rows(folder / name)
     for name in ("steps.csv", "outlet.csv"):
         a, b = rows(straight, name), rows(part, name)
         assert [r["t"] for r in a] == [r["t"] for r in b], name

@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from conftest import CASES, run_cli
+from conftest import CASES, assert_headers_name_units, run_cli
+from granflow.output.table import read_rows
 
 COARSE = ["--set", "scene.mesh.size=0.008", "--set", "scene.mesh.outlet_size=0.003", "--set", "output.interval=0.25",
           "--quiet"]
@@ -19,8 +20,7 @@ def silo_run(tmp_path, name, end, extra=(), resume=None):
 
 
 def rows(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
+    return read_rows(path)
 
 
 @pytest.mark.parametrize("planar", [False, True], ids=["axisymmetric", "planar"])
@@ -36,6 +36,7 @@ def test_balances_close(tmp_path, planar):
     assert float(log[-1]["fraction_discharged"]) == pytest.approx(s["fraction_discharged"])
     assert float(log[-1]["cumulative_mass"]) == pytest.approx(s["granular_balance"]["discharged_mass"])
     assert 0 < s["fraction_discharged"] < 0.1
+    assert_headers_name_units(out)
 
 
 def test_a_slow_discharge_keeps_its_surface(tmp_path):

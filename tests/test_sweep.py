@@ -1,14 +1,14 @@
 """`granflow sweep`: validation before running, one folder per member, the combined table, a resumed sweep
 keeps finished runs; the power-law fit and the drum flow-rate number against hand values."""
-import csv
 import json
 import math
 
-from conftest import CASES, run_cli
+from conftest import CASES, assert_headers_name_units, run_cli
 from test_run_cli import COARSE_DRUM
 
 from granflow.postprocess.tumbler import flow_rate_number, segmental_angle
 from granflow.sweep import power_law
+from granflow.output.table import read_rows
 
 
 def test_sweep_runs_every_member_and_resumes(tmp_path):
@@ -17,8 +17,8 @@ def test_sweep_runs_every_member_and_resumes(tmp_path):
     args = ["sweep", CASES / "drum.yaml", "--vary", "operation.rotation_speed=0.3,-0.6", "--out", out,
             "--jobs", "2"] + common
     run_cli(args, cwd=tmp_path)
-    with open(out / "sweep.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_rows(out / "sweep.csv")
+    assert_headers_name_units(out)
     assert [r["operation.rotation_speed"] for r in rows] == ["0.3", "-0.6"]
     assert all(r["status"] == "completed" and int(r["steps"]) == 3 for r in rows)
     folders = [out / r["run"] for r in rows]

@@ -9,6 +9,7 @@ from granflow.monitors import FieldOutput
 from granflow.stepper import LocalError, StepResult
 from granflow.timestepping import StepController, StepFailure
 from verification import ShearColumn
+from granflow.output.table import read_rows
 
 
 def controller(**kw):
@@ -124,9 +125,7 @@ def test_error_control_on_a_decaying_diffusion_mode(tmp_path):
     errors, steps = [], []
     for tol in (1e-3, 1e-4):
         col = column(f"tol{tol:g}", dt=tau / 100, fixed_dt=False, error_tolerance=tol)
-        import csv
-        with open(col.run_dir / "steps.csv") as f:
-            dts = [float(r["dt"]) for r in csv.DictReader(f)]
+        dts = [float(r["dt"]) for r in read_rows(col.run_dir / "steps.csv")]
         steps.append(len(dts))
         assert max(dts[-5:]) > 4 * max(dts[2:7])        # quiet at the end: longer steps
         errors.append(float(np.max(np.abs(col.omega().x.array - reference))))

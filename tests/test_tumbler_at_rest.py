@@ -3,7 +3,6 @@ gamma_r takes the grains' fall speed sqrt(g d) (physics/interface.reinit_speed).
 2|omega|R = 0, the level set kept no profile: the default drum at rest failed at 1.3-1.7 s, its largest
 residual in phi at the wall's contact line (this 9 mm mesh: at 1.84 s). End to end through the CLI: the bed
 stays at rest, its surface resolved, phi bounded and int phi conserved."""
-import csv
 import json
 import math
 
@@ -11,6 +10,7 @@ import numpy as np
 
 from conftest import CASES, run_cli
 from test_run_cli import last_fields
+from granflow.output.table import read_rows
 
 END = 6.0            # s: three times the failure's time
 MESH = 0.009         # m
@@ -23,12 +23,10 @@ def test_a_drum_at_rest_keeps_its_bed(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["time"] == END
     assert abs(summary["granular_volume"]["relative_error"]) < 1e-10
-    with open(out / "steps.csv") as f:
-        speeds = [float(r["max_speed"]) for r in csv.DictReader(f)]
+    speeds = [float(r["max_speed"]) for r in read_rows(out / "steps.csv")]
     # at rest: nothing moves faster than 1 % of the free-fall speed over the drum's radius, sqrt(g R)
     assert max(speeds) < 0.01 * math.sqrt(9.81 * 0.1)
     phi = np.array(list(last_fields(out)["phi"].values()))
     assert phi.min() > -0.01 and phi.max() < 1.01
-    with open(out / "tumbler.csv") as f:
-        spread = float(list(csv.DictReader(f))[-1]["interface_spread"])
+    spread = float(read_rows(out / "tumbler.csv")[-1]["interface_spread"])
     assert abs(spread - 1) < 0.1                 # the surface keeps L1's equilibrium profile

@@ -6,9 +6,9 @@ The two differ by what the tumbler frame leaves out (its Coriolis and centrifuga
 cases: 2 omega U/g ~ 0.6 % and Fr = 9e-4 of gravity here) and by the discretisation (the level set crosses
 the mesh in the tumbler frame and stands on it in the lab frame). The tolerances are set from that before
 measuring: the surface angle within 1 degree, the passive bed's departure from rigid rotation within 0.02."""
-import csv
 
 from conftest import CASES, run_cli
+from granflow.output.table import read_rows
 
 END = 1.5                  # s: the drum has turned 26 degrees, before the first avalanche
 DT = 0.01
@@ -22,8 +22,7 @@ def last_report_row(tmp_path, frame):
     """The tumbler report's last row (tumbler.csv, written after the run) of the coarse drum in `frame`."""
     out = tmp_path / frame
     run_cli(["run", CASES / "drum.yaml", "--out", out, "--set", f"operation.frame={frame}"] + COARSE, cwd=tmp_path)
-    with open(out / "tumbler.csv") as f:
-        return list(csv.DictReader(f))[-1]
+    return read_rows(out / "tumbler.csv")[-1]
 
 
 def test_lab_frame_drum_agrees_with_the_tumbler_frame(tmp_path):

@@ -2,7 +2,6 @@
 measured points and the outlet plot. The samples' variance and mixing index are in output/samples.py."""
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -10,6 +9,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..measured import read_columns
+from ..output.table import read_rows
 
 
 def read_measured(path: Path) -> Tuple[List[float], List[float], str]:
@@ -61,8 +61,7 @@ def samples_of(run_dir: Path) -> List[Dict[str, object]]:
     path = Path(run_dir) / "samples.csv"
     if not path.is_file():
         return []
-    with open(path) as f:
-        return [{k: v if k == "samples_mode" else float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    return [{k: v if k == "samples_mode" else float(v) for k, v in row.items()} for row in read_rows(path)]
 
 
 # the outlet plot's stream: its fines fraction over this many bins of the mass discharged
@@ -84,9 +83,8 @@ def outlet_air_breakthrough(run_dir: Path) -> Dict[str, object]:
     op = yaml.safe_load((run_dir / "case.yaml").read_text())["operation"]
     if op["outlet_mode"] != "rate":
         return {}
-    with open(run_dir / "steps.csv") as f:
-        steps = [{k: float(row[k]) for k in ("t", "dt", "granular_volume", "rejected_before", "wall_time")}
-                 for row in csv.DictReader(f)]
+    steps = [{k: float(row[k]) for k in ("t", "dt", "granular_volume", "rejected_before", "wall_time")}
+             for row in read_rows(run_dir / "steps.csv")]
     volume0 = json.loads((run_dir / "summary.json").read_text())["granular_volume"]["initial"]
     full = [i for i in range(1, len(steps)) if steps[i]["t"] > op["outlet_ramp"] and
             steps[i - 1]["granular_volume"] - steps[i]["granular_volume"]
@@ -108,8 +106,7 @@ def outlet_plot(run_dir: Path, data: Optional[Path] = None) -> Path:
     from .plots import pyplot, save
 
     run_dir = Path(run_dir)
-    with open(run_dir / "outlet.csv") as f:
-        log = list(csv.DictReader(f))
+    log = read_rows(run_dir / "outlet.csv")
     samples = samples_of(run_dir)
     fig, ax = pyplot().subplots(figsize=(6, 4))
     omega0 = None
