@@ -2,7 +2,9 @@
 --paraview` installs it): opens a run's fields_lab.xdmf (tumblers) or fields.xdmf, colours the last time
 by a field, clips to the granular material (phi >= 1/2) and saves a PNG. Run it under a virtual display:
 
-    xvfb-run -a pvpython benchmarks/paraview_picture.py RUN_DIR OUT.png [--field u_lab] [--frame lab]
+    xvfb-run -a pvpython benchmarks/paraview_picture.py RUN_DIR OUT.png [--field NAME] [--frame lab]
+
+The field is, by default, u_lab where the file has it (tumblers) and u otherwise (silos).
 
 Not a test: it checks what a user sees, the single grid with every field (a missing array or a
 per-field block makes it fail).
@@ -16,7 +18,7 @@ from paraview import simple as pv
 ap = argparse.ArgumentParser()
 ap.add_argument("run_dir")
 ap.add_argument("png")
-ap.add_argument("--field", default="u_lab")
+ap.add_argument("--field", default=None, help="the field to colour by (default: u_lab, or u where there is none)")
 ap.add_argument("--frame", default="lab", choices=["lab", "solver"])
 a = ap.parse_args()
 
@@ -29,6 +31,8 @@ times = list(times) if hasattr(times, "__len__") else [times]
 last = float(times[-1])
 reader.UpdatePipeline(last)
 arrays = reader.PointData.keys()
+if a.field is None:
+    a.field = "u_lab" if "u_lab" in arrays else "u"
 for needed in ("phi", a.field):
     if needed not in arrays:
         sys.exit(f"{path}: no point array {needed!r} on the grid (arrays: {list(arrays)})")

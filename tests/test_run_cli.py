@@ -44,7 +44,7 @@ def relative_difference(a, b):
     return np.max(np.abs(x - y)) / np.max(np.abs(x))
 
 
-def test_run_outputs(tmp_path):
+def test_run_outputs(tmp_path, monkeypatch):
     out = drum_run(tmp_path, "run", 0.1)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["steps"] == 10
@@ -60,6 +60,18 @@ def test_run_outputs(tmp_path):
     assert set(fields) == {"u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number"}
     for name, values in fields.items():
         assert np.all(np.isfinite(np.array(list(values.values())))), name
+    # every plot of the tumbler report labels both axes (with units where a quantity has one)
+    from granflow.postprocess import plots
+    from granflow.postprocess.report import tumbler_report
+    saved = {}
+    real_save = plots.save
+    monkeypatch.setattr(plots, "save", lambda fig, folder, name, **kw: (
+        saved.__setitem__(name, [(a.get_xlabel(), a.get_ylabel()) for a in fig.axes if a.get_label() != "<colorbar>"]),
+        real_save(fig, folder, name, **kw))[1])
+    tumbler_report(out)
+    assert {"tumbler.png", "profiles_0.10.png", "velocity_0.10.png"} <= set(saved), saved
+    for name, labels in saved.items():
+        assert all(x and y for x, y in labels), (name, labels)
 
 
 @pytest.mark.parametrize("element", ["taylor_hood", "equal_order"])

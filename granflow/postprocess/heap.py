@@ -127,4 +127,4 @@ def _plot(run_dir: Path, x, cells, values, out) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    save(fig, run_dir, "heap")
+    save(fig, run_dir, "heap.png")

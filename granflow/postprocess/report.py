@@ -166,6 +166,8 @@ def _plots(run_dir: Path, rows, profiles, series, turning, fractions) -> None:
     keep = np.where(values["phi"] > 0.5)[0][::5]
     ax.quiver(xl[keep, 0], xl[keep, 1], vec["u_lab"][keep, 0], vec["u_lab"][keep, 1], color="w")
     ax.set_aspect("equal")
+    ax.set_xlabel("x [m] (lab frame, the axis at 0)")
+    ax.set_ylabel("y [m] (gravity along -y)")
     ax.set_title(f"lab-frame velocity, t = {last:.2f} s (thesis fig. 3.4)")
     save(fig, run_dir, f"velocity_{last:.2f}.png")
 
