@@ -79,6 +79,16 @@ class Discharge:
     def fraction_discharged(self) -> float:
         return self.log.fraction_discharged
 
+    @property
+    def stop_at(self) -> float:
+        """The fraction discharged at which the discharge will stop: operation.stop_fraction, or sooner,
+        with operation.stop_when_sampled, where the last fixed-volume sample is complete (the ETA's goal)."""
+        op, out = self.case.operation, self.case.output
+        stop = op.stop_fraction
+        if op.stop_when_sampled and self.log.omega0 is not None and out.samples_mode == "fixed_volume":
+            stop = min(stop, out.samples * out.sample_volume / self.log.initial_volume)
+        return stop
+
     def after_step(self, result, volume: float) -> None:
         """Log the accepted step (a stepper.StepResult); decide whether the discharge has ended."""
         run, m, op = self.run, self.run.model, self.case.operation

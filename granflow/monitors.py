@@ -78,7 +78,7 @@ class StepRow:
                           "stage": run.model.schedule.stage_at(result.t),
                           "max_speed": run.max_speed(), "theta_min": th[0], "theta_max": th[1],
                           "granular_volume": volume, "local_error": result.error, "error_field": result.error_field,
-                          "wall_time": wallclock.time() - run.wall0})
+                          "wall_time": wallclock.time() - run.wall0, "eta": "" if run.eta is None else run.eta})
 
 
 class FieldOutput:

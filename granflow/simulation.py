@@ -6,7 +6,6 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 """
 from __future__ import annotations
 
-import collections
 import math
 import os
 import sys
@@ -38,7 +37,25 @@ from .timestepping import StepController, StepFailure, finished
 
 
 PROGRESS_SECONDS = 10.0                # between progress lines when the output is not a terminal
-ETA_STEPS = 20                         # the ETA is the pace of this part of the run over its last this many steps
+ETA_STEPS = 20                         # the ETA's pace is this part's since its ETA_STEPS-th step (remaining_time)
+
+
+def remaining_time(anchor, latest, t_end: float, stop_fraction: float) -> Optional[float]:
+    """The ETA: wall seconds to the end at the mean pace of this part of the run (not its setup, nor a part
+    before a resume) since its ETA_STEPS-th step, `anchor`, to the last, `latest`, each (wall time, t,
+    fraction discharged or None): the simulated time left at that pace; for a silo the sooner of that and
+    the stop fraction at the mean discharge rate. The mean over the part, not the last steps': a drum's pace
+    varies several fold within a run (benchmarks/eta.py compares the two; docs/running.md). None without an
+    anchor."""
+    if anchor is None:
+        return None
+    (w0, t0, d0), (w1, t1, d1) = anchor, latest
+    if not (w1 > w0 and t1 > t0):
+        return None
+    eta = (t_end - t1) * (w1 - w0) / (t1 - t0)
+    if d1 is not None and d0 is not None and d1 > d0:
+        eta = min(eta, max(stop_fraction - d1, 0.0) * (w1 - w0) / (d1 - d0))
+    return eta
 
 
 def output_expressions(model, names):
@@ -69,7 +86,8 @@ class Run:
         self.wall0 = wallclock.time()
         self.load0 = os.getloadavg()[0]          # what else the machine ran (the summary's cost context)
         self._last_progress = -math.inf
-        self._pace = collections.deque(maxlen=ETA_STEPS + 1)   # (wall, t, fraction discharged) after each step
+        self._part_steps, self._anchor = 0, None     # this part's steps; (wall, t, discharged) at its ETA_STEPS-th
+        self.eta: Optional[float] = None             # seconds to the end (remaining_time), after a step
         self.model = model if model is not None else Model(case, build_mesh(case, comm, mesh_cache))
         self.scene = self.model.scene
         if case.solver.coupling == "split" and "fines" in self.model.fields and len(self.model.fields) > 1:
@@ -279,11 +297,12 @@ class Run:
                 statistics.after_step(result)
                 options.after_step(result)
                 volume = self.granular_volume()
-                rows.after_step(result, volume)
                 if feed is not None:
                     feed.after_step(result, volume)
                 for monitor in ending:
                     monitor.after_step(result, volume)
+                self._timed(result.t, t_end, discharge)
+                rows.after_step(result, volume)
                 stop = next((monitor.stop for monitor in ending if monitor.stop), None)
                 fields.after_step(result, last=stop is not None or finished(result.t, min(t_end, stage_end)))
                 if finished(result.t, stage_end):
@@ -381,28 +400,23 @@ class Run:
             return 3
         return 0
 
-    def _eta(self, t_end: float):
-        """Seconds to the end: the simulated time left at the pace of the last ETA_STEPS steps of this part of
-        the run (not its setup, nor a part before a resume); for a silo the sooner of that and the stop
-        fraction at the discharge rate over those steps. None until those steps are there."""
-        if len(self._pace) <= ETA_STEPS:
-            return None
-        (w0, t0, d0), (w1, t1, d1) = self._pace[0], self._pace[-1]
-        if not (w1 > w0 and t1 > t0):
-            return None
-        eta = (t_end - t1) * (w1 - w0) / (t1 - t0)
-        if d1 is not None and d0 is not None and d1 > d0:
-            eta = min(eta, max(self.case.operation.stop_fraction - d1, 0.0) * (w1 - w0) / (d1 - d0))
-        return eta
+    def _timed(self, t: float, t_end: float, discharge) -> None:
+        """The ETA after a step: "—" (None) for the part's first 2 ETA_STEPS steps (the first ETA_STEPS set
+        the anchor, past the start's small steps), then remaining_time's."""
+        entry = (wallclock.time(), t, discharge.fraction_discharged if discharge is not None else None)
+        self._part_steps += 1
+        if self._part_steps == ETA_STEPS:
+            self._anchor = entry
+        self.eta = remaining_time(self._anchor, entry, t_end, discharge.stop_at if discharge is not None else 1.0) \
+            if self._part_steps >= 2 * ETA_STEPS else None
 
     def _progress(self, t, t_end, dt, its, step, discharged=None):
         """The progress line: rewritten in place on a terminal, a full line every PROGRESS_SECONDS when the
-        output is a file or pipe. A silo's line shows the fraction discharged; the ETA is _eta's ("—" until
-        it can be estimated)."""
+        output is a file or pipe. A silo's line shows the fraction discharged; the ETA is the step's
+        (remaining_time, "—" until it can be estimated; steps.csv logs it)."""
         if self.quiet or self.comm.rank != 0:
             return
         now = wallclock.time()
-        self._pace.append((now, t, discharged))
         # in place on a terminal; whole lines into a file, a pipe, or under mpirun (Open MPI hands its ranks a pty
         # even when mpirun's own output is redirected to a log)
         tty = sys.stdout.isatty() and not fenicsx.under_launcher()
@@ -410,7 +424,7 @@ class Run:
             return
         self._last_progress = now
         elapsed = now - self.wall0
-        eta = self._eta(t_end)
+        eta = self.eta
         text = f"t = {t:9.4f} / {t_end:g} s  dt = {dt:8.2e} s  Newton {its:2d}  step {step:6d}"
         if self.model.schedule.names not in (["discharge"], ["rotation"]):
             text += f"  {self.model.schedule.stage_at(t):9s}"

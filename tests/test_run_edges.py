@@ -305,27 +305,36 @@ def test_progress_to_a_file_is_lines_with_the_fraction_discharged(tmp_path):
     assert progress and all("discharged" in line and "ETA" in line for line in progress)
 
 
-def test_the_eta_is_the_pace_of_the_last_steps_not_the_setup_nor_an_earlier_part():
-    """After a setup of 100 s (meshing, compiling) the run advances 0.1 s simulated per wall second: the ETA
-    is "—" until ETA_STEPS steps have been timed, then the time left at that pace; for a silo the sooner of
-    that and the stop fraction at the discharge rate of the same steps."""
-    from collections import deque
+def test_the_eta_is_the_mean_pace_of_this_part_not_the_setup_nor_an_earlier_part():
+    """remaining_time: the simulated time left at the mean pace of the running part since its ETA_STEPS-th
+    step (not its setup, nor a part before a resume), for a silo the sooner of that and the stop fraction at
+    the mean discharge rate; a run shows "—" for its part's first 2 ETA_STEPS steps."""
+    import pytest
+
     from types import SimpleNamespace
 
     import pytest
 
-    from granflow.simulation import ETA_STEPS, Run
-    run = SimpleNamespace(_pace=deque(maxlen=ETA_STEPS + 1),
-                          case=SimpleNamespace(operation=SimpleNamespace(stop_fraction=0.95)))
-    for i in range(ETA_STEPS):
-        run._pace.append((100.0 + i, 5.0 + 0.1 * i, None))      # a resumed part: it starts at t = 5 s
-        assert Run._eta(run, 10.0) is None
-    run._pace.append((100.0 + ETA_STEPS, 5.0 + 0.1 * ETA_STEPS, None))
-    assert Run._eta(run, 10.0) == pytest.approx((10.0 - 7.0) / 0.1)
-    run._pace.clear()
-    for i in range(ETA_STEPS + 1):                                # 1 % discharged per wall second
-        run._pace.append((100.0 + i, 0.1 * i, 0.3 + 0.01 * i))
-    assert Run._eta(run, 120.0) == pytest.approx((0.95 - 0.5) / 0.01)
+    from granflow.simulation import ETA_STEPS, Run, remaining_time
+    assert remaining_time(None, (120.0, 7.0, None), 10.0, 0.95) is None
+    # a resumed part from t = 5 s at 0.1 s a wall second after its first steps (which took 30 s): the mean
+    # pace since its ETA_STEPS-th step
+    assert remaining_time((130.0, 6.0, None), (140.0, 7.0, None), 10.0, 0.95) == pytest.approx((10.0 - 7.0) / 0.1)
+    # a silo discharging 1 % a wall second: the sooner of the end time and the stop fraction
+    assert remaining_time((100.0, 1.0, 0.3), (120.0, 3.0, 0.5), 120.0, 0.95) == pytest.approx((0.95 - 0.5) / 0.01)
+    # the run: "—" for the first 2 ETA_STEPS steps, then the pace since the ETA_STEPS-th
+    run = SimpleNamespace(_part_steps=0, _anchor=None, eta=None)
+    clock = iter(range(1000))
+    import granflow.simulation as simulation
+    real = simulation.wallclock.time
+    simulation.wallclock.time = lambda: 1000.0 + next(clock)
+    try:
+        for step in range(1, 2 * ETA_STEPS + 1):
+            Run._timed(run, 0.1 * step, 10.0, None)
+            assert (run.eta is None) == (step < 2 * ETA_STEPS), step
+    finally:
+        simulation.wallclock.time = real
+    assert run.eta == pytest.approx((10.0 - 0.1 * 2 * ETA_STEPS) / 0.1)
 
 
 def _grids(xdmf):

@@ -17,7 +17,7 @@ import re
 from pathlib import Path
 from typing import List, Optional, Union
 
-from ..native import loaded_library
+from ..native import loaded_libraries
 
 
 class WriteError(OSError):
@@ -116,8 +116,8 @@ class _Hdf5Errors:
     def install(self) -> bool:
         if self.installed:
             return True
-        lib = loaded_library("libhdf5", "H5Eset_auto2", exclude="_hl")
-        if lib is None:
+        libraries = loaded_libraries("libhdf5", "H5Eset_auto2", exclude="_hl")
+        if not libraries:
             return False
         hid_t = ctypes.c_int64
 
@@ -136,15 +136,18 @@ class _Hdf5Errors:
             return 0
 
         walker = walk_t(walk)
+        callbacks = [walker]
+        for lib in libraries:                 # each copy of HDF5 (dolfinx's, h5py's) has its own error stack
+            lib.H5Eset_auto2.argtypes = [hid_t, auto_t, ctypes.c_void_p]
+            lib.H5Ewalk2.argtypes = [hid_t, ctypes.c_int, walk_t, ctypes.c_void_p]
 
-        def record(stack, _data):
-            lib.H5Ewalk2(hid_t(stack), 0, walker, None)      # H5E_WALK_UPWARD: the failed system call first
-            return 0
+            def record(stack, _data, lib=lib):
+                lib.H5Ewalk2(hid_t(stack), 0, walker, None)   # H5E_WALK_UPWARD: the failed system call first
+                return 0
 
-        self._callbacks = (walker, auto_t(record))            # kept alive as long as HDF5 may call them
-        lib.H5Eset_auto2.argtypes = [hid_t, auto_t, ctypes.c_void_p]
-        lib.H5Ewalk2.argtypes = [hid_t, ctypes.c_int, walk_t, ctypes.c_void_p]
-        self.installed = lib.H5Eset_auto2(0, self._callbacks[1], None) >= 0     # 0: H5E_DEFAULT
+            callbacks.append(auto_t(record))
+            self.installed = lib.H5Eset_auto2(0, callbacks[-1], None) >= 0 or self.installed   # 0: H5E_DEFAULT
+        self._callbacks = callbacks           # kept alive as long as HDF5 may call them
         return self.installed
 
 

@@ -15,7 +15,7 @@ class StepLog(RowLog):
     """steps.csv: one row per accepted step (resume_step: continue a resumed run's file from that step)."""
 
     COLUMNS = ["step", "t", "dt", "newton_iterations", "rejected_before", "stage", "max_speed", "theta_min",
-               "theta_max", "granular_volume", "local_error", "error_field", "wall_time"]
+               "theta_max", "granular_volume", "local_error", "error_field", "wall_time", "eta"]
 
     def __init__(self, path: Path, rank: int, resume_step: Optional[int] = None):
         super().__init__(path, self.COLUMNS, rank, None if resume_step is None else ("step", resume_step))

@@ -25,7 +25,7 @@ UNITS: Dict[str, Optional[str]] = {
     # steps.csv
     "step": "-", "t": "s", "dt": "s", "newton_iterations": "-", "rejected_before": "-", "stage": None,
     "max_speed": "m/s", "theta_min": "m^2/s^2", "theta_max": "m^2/s^2", "granular_volume": "m^3",
-    "local_error": "-", "error_field": None, "wall_time": "s",
+    "local_error": "-", "error_field": None, "wall_time": "s", "eta": "s",
     # outlet.csv, fill.csv
     "granular_volume_rate": "m^3/s", "granular_mass_rate": "kg/s", "fines_mass_rate": "kg/s",
     "cumulative_mass": "kg", "fraction_discharged": "-", "outlet_fines_fraction": "-",
