@@ -11,7 +11,7 @@ pace (granflow's before) is replayed from the same rows. For every step from 20 
 on, the factor max(ETA / truth, truth / ETA) is tabulated; its worst against the issue's bound, 1.5.
 Writes results/eta.csv (the factor at tenths of the stepping) and results/eta_summary.csv (a row per run).
 
-    python benchmarks/eta.py [--only silo_mass,drum,silo_funnel_resumed]
+    python benchmarks/eta.py [--only silo_mass,drum,silo_funnel_resumed] [--reuse]
 """
 import argparse
 import re
@@ -54,9 +54,9 @@ def window_eta(rows, k, t_end, stop):
     return eta
 
 
-def measure(name, parts):
+def measure(name, parts, reuse=False):
     folder = OUT / "eta" / name
-    for args in parts:
+    for args in ([] if reuse and (folder / "summary.json").is_file() else parts):
         if args[0] == "--resume":
             cmd = ["run", "--resume", str(folder)] + args[2:]
         else:
@@ -80,6 +80,7 @@ def measure(name, parts):
         else case["operation"].get("stop_fraction", 1.0)
     begin, end = rows[0]["w"], rows[-1]["w"]
     judged, table = {"mean pace (granflow)": [], "last 20 steps": []}, []
+    after = {share: [] for share in (0.3, 0.4, 0.5)}        # granflow's factors from these shares on
     marks = iter([m / 10 for m in range(2, 10)])
     mark = next(marks)
     for k, r in enumerate(rows):
@@ -89,6 +90,9 @@ def measure(name, parts):
             for key, f in pair.items():
                 if f is not None:
                     judged[key].append(f)
+            for start, factors in after.items():
+                if share >= start and pair["mean pace (granflow)"] is not None:
+                    factors.append(pair["mean pace (granflow)"])
         if mark is not None and share >= mark:
             table.append({"run": name, "share_of_stepping": mark, "truth": truth, "eta": r["eta"],
                           "factor": pair["mean pace (granflow)"], "factor_last_20_steps": pair["last 20 steps"]})
@@ -98,17 +102,20 @@ def measure(name, parts):
     return table, {"run": name, "steps": len(rows), "stepping_wall": end - begin, "stop_reason": summary["stop_reason"],
                    "steps_without_eta": first_eta, "steps_judged": len(judged["mean pace (granflow)"]),
                    "worst_factor_from_20pc": worst["mean pace (granflow)"],
-                   "worst_factor_last_20_steps": worst["last 20 steps"], "bound": BOUND,
+                   "worst_factor_last_20_steps": worst["last 20 steps"],
+                   **{f"worst_factor_from_{round(100 * k)}pc": max(v) if v else None for k, v in after.items()},
+                   "bound": BOUND,
                    "within_bound": worst["mean pace (granflow)"] is not None and worst["mean pace (granflow)"] <= BOUND}
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", default=",".join(RUNS))
+    ap.add_argument("--reuse", action="store_true", help="measure the run folders already there (no new runs)")
     a = ap.parse_args()
     rows, summaries = [], []
     for name in a.only.split(","):
-        r, s = measure(name, RUNS[name])
+        r, s = measure(name, RUNS[name], a.reuse)
         rows += r
         summaries.append(s)
         print(s, flush=True)
