@@ -118,24 +118,33 @@ SHAPE_ORDER = 1.0
 AREA_TARGET = 5e-3
 
 
-@pytest.mark.parametrize("meshes", [(24, 48, 96)])
+# The default suite runs the two coarser meshes (the finest costs 8 times the middle one: steps ~ n, cells
+# ~ n^2); the slow suite the whole study, whose finest mesh carries the area target.
+MESHES = [(24, 48), pytest.param((24, 48, 96), marks=pytest.mark.slow)]
+
+
+def _check(rows, orders, order_asserted: bool):
+    if order_asserted:
+        assert orders[-1] >= SHAPE_ORDER, orders
+    assert rows[0]["shape_error"] > rows[-1]["shape_error"]
+    if len(rows) == 3:
+        assert rows[0]["area_error"] > rows[2]["area_error"]
+        assert rows[-1]["area_error"] < AREA_TARGET
+    assert all(r["mass_error"] < 1e-9 for r in rows)
+
+
+@pytest.mark.parametrize("meshes", MESHES)
 def test_rigid_rotation(tmp_path, meshes):
     rows = [solve_disk(n, rotation, t_end=2 * math.pi / OMEGA, tmp_path=tmp_path) for n in meshes]
-    orders = _report("rotation", rows)
-    assert orders[-1] >= SHAPE_ORDER, orders
-    assert rows[0]["area_error"] > rows[2]["area_error"]
-    assert rows[-1]["area_error"] < AREA_TARGET
-    assert all(r["mass_error"] < 1e-9 for r in rows)
+    _check(rows, _report("rotation", rows), order_asserted=True)
 
 
-@pytest.mark.parametrize("meshes", [(24, 48, 96)])
+@pytest.mark.parametrize("meshes", MESHES)
 def test_reversed_vortex(tmp_path, meshes):
+    """The order is asserted on the finest pair only: the coarse pair's, 1.03 (docs/validation.md), sits on
+    the bound the method promises, where a last digit decides."""
     rows = [solve_disk(n, vortex, t_end=2.0, reverse_at=1.0, tmp_path=tmp_path) for n in meshes]
-    orders = _report("vortex", rows)
-    assert orders[-1] >= SHAPE_ORDER, orders
-    assert rows[0]["area_error"] > rows[2]["area_error"]
-    assert rows[-1]["area_error"] < AREA_TARGET
-    assert all(r["mass_error"] < 1e-9 for r in rows)
+    _check(rows, _report("vortex", rows), order_asserted=len(rows) == 3)
 
 
 def test_superlevel_area_is_exact_for_p1_fields():
