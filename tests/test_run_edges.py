@@ -134,6 +134,45 @@ def test_a_run_killed_by_sigkill_keeps_its_fields_and_resumes_to_every_output(tm
     assert len(_grids(out / "fields.xdmf")) == 5          # ParaView's file: every output, once
 
 
+def test_sigkill_in_the_middle_of_an_output_leaves_every_written_output_readable(tmp_path):
+    """An output every step (one every ~15 ms here), killed at three moments: each time h5py opens the field
+    file and every output in it has every field (an output the kill cut short is not in the file: FieldSeries
+    counts only complete ones), and the resumed run completes."""
+    import signal
+    import sys
+    import time
+
+    import h5py
+
+    from granflow.postprocess.fields import FieldSeries
+
+    for i, wait in enumerate((1.0, 1.5, 2.0)):
+        out = tmp_path / f"k{i}"
+        cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES / "drum.yaml"), "--out", str(out),
+               "--set", "time.end_time=5"] + [str(a) for a in COARSE_DRUM] + ["--set", "output.interval=0.01",
+                                                                                "--set", "output.checkpoint_steps=5"]
+        proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+        deadline = time.time() + 300
+        while time.time() < deadline and not (out / "fields.xdmf").is_file():
+            time.sleep(0.01)
+        time.sleep(wait)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+        with h5py.File(out / "fields.h5", "r") as h5:
+            counts = {name: len(h5[f"Function/{name}"]) for name in h5["Function"]}
+            for name in h5["Function"]:
+                for key in h5[f"Function/{name}"]:
+                    assert np.all(np.isfinite(h5[f"Function/{name}/{key}"][:])), (name, key)
+        series = FieldSeries(out)
+        assert not series.lost and len(series.times) >= min(counts.values()) > 5, counts
+    end = round(json.loads((out / "checkpoint" / "state.json").read_text())["t"] + 0.1, 2)
+    run_cli(["run", "--resume", out, "--set", f"time.end_time={end}", "--quiet"], cwd=tmp_path)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and abs(summary["time"] - end) < 1e-9
+    assert abs(FieldSeries(out).times[-1] - end) < 1e-9
+
+
 def _folder_bytes(folder):
     return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
