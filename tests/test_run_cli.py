@@ -60,6 +60,17 @@ def test_run_outputs(tmp_path, monkeypatch):
     assert set(fields) == {"u", "u_lab", "p", "theta", "phi", "eta", "shear_rate", "inertial_number"}
     for name, values in fields.items():
         assert np.all(np.isfinite(np.array(list(values.values())))), name
+    # the inertial_number output is the thesis's I = |gamma_dot| d / sqrt(p+/rho_g) [3.10] with the bulk density
+    # rho_g (docs/model.md), from the same vertex values of |gamma_dot| and p, to round-off
+    from granflow.postprocess.fields import FieldSeries
+    series = FieldSeries(out)
+    last = series.at(len(series.times) - 1)
+    case = load_case(out / "case.yaml")
+    rho_g, d = case.material.density, case.material.diameter
+    p_s = rho_g * case.physics.gravity * d                         # pressure_floor null: one grain layer's weight
+    p_plus = 0.5 * (last["p"] + np.sqrt(last["p"] ** 2 + p_s ** 2))
+    expected = last["shear_rate"] * d / np.sqrt(p_plus / rho_g)
+    assert np.max(np.abs(last["inertial_number"] - expected)) <= 1e-12 * np.max(expected)
     # every plot of the tumbler report labels both axes (with units where a quantity has one)
     from granflow.postprocess import plots
     from granflow.postprocess.report import tumbler_report
