@@ -26,6 +26,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import OUT, ROOT, read_csv, write_table  # noqa: E402
 
+from granflow.output.table import TIMINGS  # noqa: E402
+
 TOLERANCE = 1e-6                 # relative, set by the issue before measuring
 DT = 0.01
 RUNS = {   # name: (case, overrides)
@@ -118,7 +120,7 @@ def compare(a_dir: Path, b_dir: Path, name: str):
             continue
         ra, rb = read_csv(a_dir / log), read_csv(b_dir / log)
         for column in ra[0]:
-            if column == "wall_time" or not isinstance(ra[0][column], float):
+            if column in TIMINGS or not isinstance(ra[0][column], float):
                 continue
             rows.append({"run": name, "quantity": f"{log} {column}",
                          "relative_difference": relative([r[column] for r in ra], [r[column] for r in rb])

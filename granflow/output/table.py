@@ -45,6 +45,8 @@ UNITS: Dict[str, Optional[str]] = {
     "granular_balance_error": "-", "fines_balance_error": "-", "angle_deg_mean": "deg",
 }
 _PREFIX_UNITS = (("stagnant_at_", "-"),)
+# The columns that time the machine rather than state the answer (a comparison of answers leaves them out).
+TIMINGS = ("wall_time", "eta")
 _HEADER = re.compile(r"^(.*?) \[[^\]]*\]$")
 
 
