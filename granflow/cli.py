@@ -295,9 +295,11 @@ def _environment_failed(exc: OSError, run_dir: Path, comm) -> int:
         if comm.rank == 0:
             mark_failed(run_dir / "summary.json", f"cannot write {exc.filename}: {exc.strerror}")
         # the line above is the whole story: HDF5 reports, as the process exits, the file it could not
-        # close on the full disk ("infinite loop closing library"); that report is not the user's
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 2)
+        # close on the full disk ("infinite loop closing library"); that report is not the user's. Python's
+        # exit handlers run before the C library's, so stderr is closed to it then (not before: a caller of
+        # main() in this process keeps its stderr)
+        import atexit
+        atexit.register(lambda: os.dup2(os.open(os.devnull, os.O_WRONLY), 2))
     if comm.size > 1:
         comm.Abort(4)
     return 4
