@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import sys
@@ -245,26 +246,14 @@ def _run(case, args) -> int:
         _doing(" during the run, before its time loop or a second time in it (the step it was in is lost)",
                run_dir)
         status = run.execute(resume=args.resume is not None)
-        _doing(" while writing the views and reports (the run itself had ended; continuing it writes them again)",
-               run_dir)
-        if comm.rank == 0 and (run_dir / "summary.json").is_file():
-            if (run_dir / "fields.h5").is_file():
-                from . import frames
-                from .postprocess.fields import FieldSeries
-                from .postprocess.paraview import write_views
-                series = FieldSeries(run_dir)
-                write_views(run_dir, frames.solved_rotation_speed(case) if case.is_tumbler else None, series)
-                if series.lost:
-                    print(f"granflow: warning: {', '.join(p.name for p in series.lost)} cannot be read (a run killed while "
-                          "writing it): its outputs are lost; fields.xdmf holds every other output", file=sys.stderr)
-                if case.is_tumbler:
-                    _report(run_dir, args.quiet)   # a failed run's report covers the times it reached, and says so
-            if case.is_silo and (run_dir / "outlet.csv").is_file():
-                from .postprocess.silo import outlet_plot
-                outlet_plot(run_dir, case.output.data)
-            if case.is_silo and "fill" in case.operation.stages and (run_dir / "fields.h5").is_file():
-                from .postprocess.heap import heap_report
-                heap_report(run_dir, case)
+        # the views and reports take seconds: a signal then waits for them (a Ctrl-C inside an extension
+        # module's import or an HDF5 read is printed as "Exception ignored", not raised)
+        with _held_signals() as held:
+            if comm.rank == 0 and (run_dir / "summary.json").is_file():
+                _post_process(case, run_dir, args.quiet)
+        if held:        # the run's status stands: what it computed and reported is complete
+            print(f"granflow: interrupted by {held[0].name} while writing the views and reports: they were "
+                  "finished first", file=sys.stderr, flush=True)
     except CheckpointError as exc:
         print(f"granflow: error: cannot resume: {exc}", file=sys.stderr)
         return 2
@@ -273,6 +262,47 @@ def _run(case, args) -> int:
     finally:
         lock.__exit__(None, None, None)
     return status
+
+
+def _post_process(case, run_dir: Path, quiet: bool) -> None:
+    """After the run (rank 0): the ParaView views, a tumbler's report, a silo's outlet plot and heap report."""
+    if (run_dir / "fields.h5").is_file():
+        from . import frames
+        from .postprocess.fields import FieldSeries
+        from .postprocess.paraview import write_views
+        series = FieldSeries(run_dir)
+        write_views(run_dir, frames.solved_rotation_speed(case) if case.is_tumbler else None, series)
+        if series.lost:
+            print(f"granflow: warning: {', '.join(p.name for p in series.lost)} cannot be read (a run killed while "
+                  "writing it): its outputs are lost; fields.xdmf holds every other output", file=sys.stderr)
+        if case.is_tumbler:
+            _report(run_dir, quiet)   # a failed run's report covers the times it reached, and says so
+    if case.is_silo and (run_dir / "outlet.csv").is_file():
+        from .postprocess.silo import outlet_plot
+        outlet_plot(run_dir, case.output.data)
+    if case.is_silo and "fill" in case.operation.stages and (run_dir / "fields.h5").is_file():
+        from .postprocess.heap import heap_report
+        heap_report(run_dir, case)
+
+
+@contextlib.contextmanager
+def _held_signals():
+    """SIGINT and SIGTERM held while the block runs: the list yielded collects those that came (as
+    signal.Signals), for the caller to act on after it."""
+    import signal
+
+    held: List[signal.Signals] = []
+    previous = {}
+    try:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            previous[s] = signal.signal(s, lambda signum, frame: held.append(signal.Signals(signum)))
+    except ValueError:                      # not the main thread: nothing to hold
+        pass
+    try:
+        yield held
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _environment_failed(exc: OSError, run_dir: Path, comm) -> int:

@@ -486,7 +486,8 @@ def test_ctrl_c_while_meshing_is_one_line(tmp_path):
 def test_a_second_ctrl_c_stops_at_once_with_one_line(tmp_path):
     """The first Ctrl-C asks the run to end its step; a second one stops it at once: no traceback, exit 130,
     one line naming the last checkpoint, or, where the second comes after the step ended (these steps are
-    short), the run's own line and one saying the reports were interrupted."""
+    short), the run's own line and one saying the views and reports, which a signal waits for (a Ctrl-C
+    inside `import h5py` was printed as "Exception ignored"), were finished first."""
     import signal
 
     out = tmp_path / "twice"
@@ -498,9 +499,11 @@ def test_a_second_ctrl_c_stops_at_once_with_one_line(tmp_path):
                                         gap=0.05)
     lines = [line for line in stderr.splitlines() if line.strip()]
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr
-    assert f"granflow run --resume {out}" in lines[-1], stderr
+    assert f"granflow run --resume {out}" in lines[0], stderr
     if len(lines) == 1:
         assert lines[0].startswith("granflow: interrupted by SIGINT during the run"), stderr
-    else:
+    else:                     # held while the views and reports were written, which were finished first
         assert len(lines) == 2 and "checkpoint written" in lines[0], stderr
-        assert lines[1].startswith("granflow: interrupted by SIGINT while writing the views and reports"), stderr
+        assert lines[1] == "granflow: interrupted by SIGINT while writing the views and reports: they were " \
+                           "finished first", stderr
+        assert (out / "fields.xdmf").is_file() and (out / "report.json").is_file()
