@@ -72,17 +72,17 @@ def check_resolution(lo: float, hi: float, xtol: float) -> None:
 
 def law_selector(key: str):
     """(the dotted key of the law choice whose section holds `key`, its choices), or None for a key outside
-    every law's section (schema: a section with a `law` key)."""
-    from .schema import ROOT, Param
+    every law's section (schema: a section with a `law` key; the innermost one)."""
+    from .schema import param_at
 
-    parts, table, found = key.split("."), ROOT, None
-    for i, part in enumerate(parts[:-1]):
-        table = table.get(part) if isinstance(table, dict) else None
-        if not isinstance(table, dict):
-            return found
-        law = table.get("law")
-        if isinstance(law, Param) and law.choices and parts[-1] != "law":
-            found = (".".join(parts[:i + 1] + ["law"]), law.choices)
+    parts, found = key.split("."), None
+    for i in range(1, len(parts)):
+        if parts[-1] == "law":
+            break
+        law_key = ".".join(parts[:i] + ["law"])
+        law = param_at(law_key)
+        if law is not None and law.choices:
+            found = (law_key, law.choices)
     return found
 
 
