@@ -8,13 +8,16 @@ planar depth.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import ufl
 
+from .monitors import Monitor
 from .output.outlet_log import OutletLog
 from .output.samples import sample_statistics
 from .physics.outlet import discharge_rate, outlet_area
+from .timestepping import finished
 
 STAGNANT_MARKS = (0.1, 0.3, 0.6)      # fractions discharged at which the stagnant fraction is measured
 STAGNANT_SPEED = 0.01                 # "stagnant": slower than 1 % of the mean outlet speed
@@ -48,21 +51,41 @@ class WindowedOutflow:
         return (v - v_start) / self.window
 
 
-class Discharge:
-    def __init__(self, run, volume0: float, fines0: Optional[float], state: Optional[Dict[str, object]], t: float):
-        """volume0, fines0: the granular and fines volumes (per depth) when the outlet opens, at time t (a
-        resumed run: its checkpoint's values)."""
-        case = run.case
-        self.run, self.case = run, case
-        self.depth = run.depth
-        t_open = t
+class Discharge(Monitor):
+    """The discharge as a monitor (monitors.py): it starts when the outlet opens (at t = 0 without fill and
+    rest stages), with the granular and fines volumes then; a resumed run starts from its checkpoint's."""
+
+    def __init__(self, case, model, measures, run_dir: Path, rank: int, state: Optional[Dict[str, object]],
+                 t: float):
+        self.case, self.model, self.measures = case, model, measures
+        self.run_dir, self.rank, self.depth = run_dir, rank, measures.depth
+        self.has_fines = "fines" in model.index
+        self.opens = model.schedule.start("discharge")
+        self.reference_rate = discharge_rate(case, model.scene.outline)   # imposed, or Beverloo's
+        self.log: Optional[OutletLog] = None      # the outlet log, from the opening on
+        self.stop: Optional[Tuple[str, str, str]] = None   # (status, stop_reason, message) once it ends
+        self.volume: Optional[float] = None       # the granular volume inside after the last step (per depth)
         if state is not None and "discharge_start" in state:
-            volume0, fines0, t_open = state["discharge_start"]
-        self.volume0, self.fines0, self.t_open = volume0, fines0, t_open
-        self.has_fines = fines0 is not None
+            self._start(*state["discharge_start"], state=state, t=t)
+            self.volume = measures.granular_volume()
+        elif finished(t, self.opens):
+            self._start(measures.granular_volume(), self._fines_inside(), t)
+
+    @property
+    def started(self) -> bool:
+        return self.log is not None
+
+    def _fines_inside(self) -> Optional[float]:
+        return self.measures.fines_volume() if self.has_fines else None
+
+    def _start(self, volume0: float, fines0: Optional[float], t_open: float,
+               state: Optional[Dict[str, object]] = None, t: Optional[float] = None) -> None:
+        """volume0, fines0: the granular and fines volumes (per depth) when the outlet opened at t_open; a
+        resumed run's state (its checkpoint, at time t)."""
+        case = self.case
+        self.volume0, self.fines0, self.t_open, self.volume = volume0, fines0, t_open, volume0
         self.fines_inside0 = self.depth * fines0 if self.has_fines else None
-        self.reference_rate = discharge_rate(case, run.scene.outline)   # imposed, or Beverloo's
-        self.log = OutletLog(run.run_dir, run.comm.rank, case.material.density, self.depth * volume0,
+        self.log = OutletLog(self.run_dir, self.rank, case.material.density, self.depth * volume0,
                              case.output.samples_mode, case.output.sample_volume, case.output.samples,
                              case.bed_omega if self.has_fines else None,
                              resume_time=t if state is not None else None)
@@ -70,10 +93,8 @@ class Discharge:
         if state is not None and "outlet" in state:
             self.log.restore(state["outlet"])
             self.stagnant = {float(k): v for k, v in state.get("stagnant", {}).items()}
-        # a checkpoint of a version before the window: it refills from the resume time
-        history = (state or {}).get("outflow_window") or [(t, self.log.discharged_volume)]
+        history = (state or {}).get("outflow_window") or [(t_open if t is None else t, self.log.discharged_volume)]
         self.outflow = WindowedOutflow(case.operation.stall_window, history)
-        self.stop: Optional[Tuple[str, str, str]] = None   # (status, stop_reason, message) once it ends
 
     @property
     def fraction_discharged(self) -> float:
@@ -89,57 +110,73 @@ class Discharge:
             stop = min(stop, out.samples * out.sample_volume / self.log.initial_volume)
         return stop
 
-    def after_step(self, result, volume: float) -> None:
-        """Log the accepted step (a stepper.StepResult); decide whether the discharge has ended."""
-        run, m, op = self.run, self.run.model, self.case.operation
-        t, dt = result.t, result.dt
+    def after_step(self, record) -> None:
+        """Log the accepted step (a monitors.StepRecord); decide whether the discharge has ended."""
+        t, dt = record.result.t, record.result.dt
+        if not self.started:
+            if finished(t, self.opens):
+                self._start(record.volume, self._fines_inside(), t)
+            return
+        m = self.model
+        self.volume = record.volume
         rate = self.depth * m.outlet_flux(m.ctx.fields.phi.now)
         nan = float("nan")
         self.log.add(t, dt, rate, self.depth * m.outlet_flux(m.ctx.fields.fines.now) if self.has_fines else nan,
-                     self.depth * volume, self.depth * run.fines_volume() if self.has_fines else nan,
+                     self.depth * record.volume, self.depth * self._fines_inside() if self.has_fines else nan,
                      a0=float(m.ctx.ddt.a0.value), a2=float(m.ctx.ddt.a2.value))
         self.outflow.add(t, self.log.discharged_volume)
-        f = self.fraction_discharged
+        f = record.discharged = self.fraction_discharged
         for mark in STAGNANT_MARKS:
             if mark not in self.stagnant and f >= mark:
                 self.stagnant[mark] = self.stagnant_fraction()
+        self.stop = self._ended(t, rate, f)
+        if self.stop is not None:
+            record.end(self.stop)
+
+    def _ended(self, t: float, rate: float, f: float) -> Optional[Tuple[str, str, str]]:
+        """Why the discharge ends after the step to t (rate: its outflow, f: the fraction discharged), or None."""
+        op = self.case.operation
         if f >= op.stop_fraction:
-            self.stop = ("completed", "stop_fraction", f"discharged {f:.3f} of the initial granular volume "
-                                                       f"(operation.stop_fraction = {op.stop_fraction:g})")
-            return
+            return ("completed", "stop_fraction", f"discharged {f:.3f} of the initial granular volume "
+                                                  f"(operation.stop_fraction = {op.stop_fraction:g})")
         if op.stop_when_sampled and self.log.samples_complete:
             out = self.case.output
-            self.stop = ("completed", "sampled", f"the {out.samples} samples of {out.sample_volume:g} m^3 are "
-                                                 f"complete at {f:.3f} discharged (operation.stop_when_sampled)")
-            return
+            return ("completed", "sampled", f"the {out.samples} samples of {out.sample_volume:g} m^3 are "
+                                            f"complete at {f:.3f} discharged (operation.stop_when_sampled)")
         outflow = self.outflow.mean() if op.stall_window > 0 else rate
         after_ramp = t - self.t_open > op.outlet_ramp + op.stall_window
         if after_ramp and outflow is not None and outflow < op.stall_fraction * self.reference_rate:
             free = op.outlet_mode == "free"
             over = f" over the last {op.stall_window:g} s" if op.stall_window > 0 else ""
-            self.stop = ("completed", "stalled",
-                         f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow"
-                         f"{over} fell to {outflow / self.reference_rate:.1%} of the "
-                         f"{'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
-                         f"= {op.stall_fraction:g}); " + ("the rest stands in dead zones" if free else
-                                                          "the outlet draws air"))
+            return ("completed", "stalled",
+                    f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow"
+                    f"{over} fell to {outflow / self.reference_rate:.1%} of the "
+                    f"{'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
+                    f"= {op.stall_fraction:g}); " + ("the rest stands in dead zones" if free else
+                                                     "the outlet draws air"))
+        return None
 
     def stagnant_fraction(self) -> float:
         """Fraction of the granular volume moving slower than STAGNANT_SPEED of the mean outlet speed."""
-        m = self.run.model
+        m = self.model
         u = m.ctx.fields.u.now
-        limit = STAGNANT_SPEED * self.reference_rate / outlet_area(self.case, self.run.scene.outline)
+        limit = STAGNANT_SPEED * self.reference_rate / outlet_area(self.case, m.scene.outline)
         slow = ufl.conditional(ufl.lt(ufl.dot(u, u), limit ** 2), 1.0, 0.0)
         return m.integral(m.mixture.phi * slow) / m.integral(m.mixture.phi)
 
     def state(self) -> Dict[str, object]:
+        if not self.started:
+            return {}
         return {"outlet": self.log.state(), "stagnant": {f"{k:g}": v for k, v in self.stagnant.items()},
                 "discharge_start": [self.volume0, self.fines0, self.t_open],
                 "outflow_window": [list(p) for p in self.outflow.history]}
 
-    def summary(self, volume: float) -> Dict[str, object]:
-        """The discharge's part of summary.json (closes the outlet log and writes samples.csv)."""
-        rho, depth = self.case.material.density, self.depth
+    def summary(self) -> Dict[str, object]:
+        """The discharge's part of summary.json (closes the outlet log and writes samples.csv): the balances
+        with the volume inside after the last accepted step."""
+        if not self.started:
+            return {}
+        rho, depth, volume = self.case.material.density, self.depth, self.volume
         samples = self.log.close()
         inside, out = depth * volume, self.log.discharged_volume
         initial = depth * self.volume0
@@ -148,7 +185,7 @@ class Discharge:
                                  "discharged_mass": rho * out, "relative_error": (inside + out - initial) / initial},
             "fraction_discharged": self.fraction_discharged}
         if self.has_fines:
-            f_in, f_out = depth * self.run.fines_volume(), self.log.discharged_fines
+            f_in, f_out = depth * self._fines_inside(), self.log.discharged_fines
             s["fines_balance"] = {"initial_mass": rho * self.fines_inside0, "inside_mass": rho * f_in,
                                   "discharged_mass": rho * f_out,
                                   "relative_error": (f_in + f_out - self.fines_inside0) / self.fines_inside0}

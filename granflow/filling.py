@@ -4,22 +4,28 @@ fines balances of the feed against what the silo holds. Volumes are real volumes
 planar depth)."""
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Dict, Optional
 
 from dolfinx import fem
 from mpi4py import MPI
 
+from .monitors import Monitor
 from .output.outlet_log import BoundaryVolume
 from .output.table import RowLog
 
 
-class Feed:
+class Feed(Monitor):
+    """The fill stage's accounting as a monitor (monitors.py)."""
+
     COLUMNS = ["t", "dt", "stage", "granular_mass_rate", "fines_mass_rate", "fed_mass", "fed_fines_mass",
                "granular_mass_inside", "fines_mass_inside"]
 
-    def __init__(self, run, state: Optional[Dict[str, object]], t: float):
-        case, m = run.case, run.model
-        self.run, self.case, self.depth = run, case, run.depth
+    def __init__(self, case, model, measures, run_dir: Path, rank: int, state: Optional[Dict[str, object]],
+                 t: float):
+        m = model
+        self.case, self.model, self.measures, self.depth = case, model, measures, measures.depth
+        self.comm = measures.comm
         self.density = case.material.density
         self.has_fines = "fines" in m.index
         ctx = m.ctx
@@ -33,16 +39,15 @@ class Feed:
             self.volume.restore(state["feed"]["volume"])
             self.fines.restore(state["feed"]["fines"])
             self.balance = state["feed"]["balance"]
-        self.log = RowLog(run.run_dir / "fill.csv", self.COLUMNS, run.comm.rank,
+        self.log = RowLog(run_dir / "fill.csv", self.COLUMNS, rank,
                           None if state is None else ("t", t))
 
     def _assemble(self, form) -> float:
-        return self.run.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM) if form is not None else 0.0
+        return self.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM) if form is not None else 0.0
 
-    def after_step(self, result, volume: float) -> None:
-        """Account the step's feed (a stepper.StepResult; volume: the granular volume inside, per depth)."""
-        run, m = self.run, self.run.model
-        stage = m.schedule.stage_at(result.t)
+    def after_step(self, record) -> None:
+        """Account the step's feed (a monitors.StepRecord)."""
+        m, result, stage = self.model, record.result, record.stage
         if stage == "discharge":
             return
         a0, a2 = float(m.ctx.ddt.a0.value), float(m.ctx.ddt.a2.value)
@@ -50,8 +55,8 @@ class Feed:
         fines_rate = self.depth * self._assemble(self._fines_rate)
         self.volume.add(rate, result.dt, a0, a2)
         self.fines.add(fines_rate, result.dt, a0, a2)
-        inside = self.depth * volume
-        fines_inside = self.depth * run.fines_volume() if self.has_fines else 0.0
+        inside = self.depth * record.volume
+        fines_inside = self.depth * self.measures.fines_volume() if self.has_fines else 0.0
         rho = self.density
         self.log.add({"t": result.t, "dt": result.dt, "stage": stage, "granular_mass_rate": rho * rate,
                       "fines_mass_rate": rho * fines_rate, "fed_mass": rho * self.volume.total,
@@ -76,6 +81,7 @@ class Feed:
         return {"feed": {"volume": self.volume.state(), "fines": self.fines.state(), "balance": self.balance}}
 
     def summary(self) -> Dict[str, object]:
+        """summary.json's "fill" (closes fill.csv)."""
         self.log.close()
         out = {"fill_rate": self.case.operation.fill_rate, "fill_omega": self.case.operation.fill_omega,
                "duration": self.fill_end, "fed_mass": self.density * self.volume.total,
@@ -84,4 +90,4 @@ class Feed:
             out.update(self.balance)
         else:
             out["note"] = "the run ended before the fill did: no balance at its end"
-        return out
+        return {"fill": out}

@@ -32,7 +32,7 @@ def settle(initial, escape_speed, tmp_path):
         model.assign("phi", initial, state)
     phi0 = model.extract("phi", model.w_n).x.array.copy()
     run = Run(case, tmp_path / f"run_{escape_speed}", quiet=True, model=model)
-    run.imposed_speed = 1.0
+    run.measures.imposed_speed = 1.0
     assert run.execute() == 0
     phi = model.extract("phi", model.w_n)
     mass = [MPI.COMM_WORLD.allreduce(fem.assemble_scalar(fem.form(f * ufl.dx)), op=MPI.SUM)

@@ -48,7 +48,7 @@ def solve_disk(n, velocity, t_end, reverse_at=None, tmp_path=None):
     for state in (model.w_n, model.w_nm1, model.w):
         model.assign("phi", disk, state)
     run = Run(case, tmp_path / f"run{n}", quiet=True, model=model)
-    run.imposed_speed = 1.0
+    run.measures.imposed_speed = 1.0
     assert run.execute() == 0
     phi = model.extract("phi", model.w_n)
     inside = ufl.conditional(ufl.gt(phi, 0.5), 1.0, 0.0)

@@ -350,30 +350,21 @@ def test_the_eta_is_the_mean_pace_of_this_part_not_the_setup_nor_an_earlier_part
     the mean discharge rate; a run shows "—" for its part's first 2 ETA_STEPS steps."""
     import pytest
 
-    from types import SimpleNamespace
-
-    import pytest
-
-    from granflow.simulation import ETA_STEPS, Run, remaining_time
+    from granflow.monitors import ETA_STEPS, Eta, StepRecord, remaining_time
+    from granflow.stepper import StepResult
     assert remaining_time(None, (120.0, 7.0, None), 10.0, 0.95) is None
     # a resumed part from t = 5 s at 0.1 s a wall second after its first steps (which took 30 s): the mean
     # pace since its ETA_STEPS-th step
     assert remaining_time((130.0, 6.0, None), (140.0, 7.0, None), 10.0, 0.95) == pytest.approx((10.0 - 7.0) / 0.1)
     # a silo discharging 1 % a wall second: the sooner of the end time and the stop fraction
     assert remaining_time((100.0, 1.0, 0.3), (120.0, 3.0, 0.5), 120.0, 0.95) == pytest.approx((0.95 - 0.5) / 0.01)
-    # the run: "—" for the first 2 ETA_STEPS steps, then the pace since the ETA_STEPS-th
-    run = SimpleNamespace(_part_steps=0, _anchor=None, eta=None)
-    clock = iter(range(1000))
-    import granflow.simulation as simulation
-    real = simulation.wallclock.time
-    simulation.wallclock.time = lambda: 1000.0 + next(clock)
-    try:
-        for step in range(1, 2 * ETA_STEPS + 1):
-            Run._timed(run, 0.1 * step, 10.0, None)
-            assert (run.eta is None) == (step < 2 * ETA_STEPS), step
-    finally:
-        simulation.wallclock.time = real
-    assert run.eta == pytest.approx((10.0 - 0.1 * 2 * ETA_STEPS) / 0.1)
+    # the run: "—" for the first 2 ETA_STEPS steps, then the pace since the ETA_STEPS-th, one wall second a step
+    eta = Eta(10.0)
+    for step in range(1, 2 * ETA_STEPS + 1):
+        record = StepRecord(StepResult(0.1 * step, 0.1, step, 2, 0), 1.0, "rotation", wall_time=1000.0 + step)
+        eta.after_step(record)
+        assert (record.eta is None) == (step < 2 * ETA_STEPS), step
+    assert record.eta == pytest.approx((10.0 - 0.1 * 2 * ETA_STEPS) / 0.1)
 
 
 def _grids(xdmf):

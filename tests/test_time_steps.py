@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from granflow.case import load_case
-from granflow.monitors import FieldOutput
+from granflow.monitors import FieldOutput, StepRecord
 from granflow.stepper import LocalError, StepResult
 from granflow.timestepping import StepController, StepFailure
 from verification import ShearColumn
@@ -73,7 +73,8 @@ def test_steps_never_skip_a_field_output(tmp_path):
         dt = c.propose(t, case.time.end_time, 0.0, 1.0)
         t, step = t + dt, step + 1
         c.accepted(dt, 2, error=1e-12)                       # the error would let it grow without bound
-        output.after_step(StepResult(t, dt, step, 2, 0), last=t >= case.time.end_time - 1e-12)
+        output.after_step(StepRecord(StepResult(t, dt, step, 2, 0), 1.0, "rotation", 0.0,
+                                     stage_ended=t >= case.time.end_time - 1e-12))
     assert max(c.dt, dt) <= 0.1 + 1e-15
     written, due = np.array(Writer.times), 0.1 * np.arange(21)
     assert len(written) == 21 and np.all(written >= due - 1e-9) and np.all(written < due + 0.1)
