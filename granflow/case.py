@@ -18,7 +18,7 @@ import re
 
 import yaml
 
-from . import schema
+from . import rheology_laws, schema
 from .measured import read_columns
 from .schema import Param
 
@@ -551,18 +551,18 @@ def _derived_defaults(case: CaseDraft) -> None:
             sc["regime"] = "funnel"
         if op.outlet_rate is None:
             op["outlet_rate"] = schema.DEFAULT_OUTLET_RATE[sc.regime]
-    for block in ("temperature", "fluidity"):
+    law = rheology_laws.law(rh.law)
+    for block in rheology_laws.BLOCK_FIELDS:
         if ph[block] is None:
-            ph[block] = schema.LAW_BLOCK[rh.law] == block and ph.flow
-    for key, value in schema.LAW_DEFAULTS[rh.law].items():
+            ph[block] = law.block == block and ph.flow
+    for key, value in law.defaults.items():
         if rh[key] is None:
             rh[key] = value
     if rh.interface_pressure_band is None:
         # mu_I in silos: the band floor made Newton 2-cycle at the wall's contact line (schema source)
-        rh["interface_pressure_band"] = 2.0 if case.is_tumbler or rh.law == "nonlocal_fluidity" else 0.0
+        rh["interface_pressure_band"] = 2.0 if case.is_tumbler else law.silo_interface_band
     if case.solver.nitsche_viscosity is None:
-        # mu_I's eta_g is its cap in the air (a small shear rate): as the walls' penalty it stalled Newton
-        case.solver["nitsche_viscosity"] = "mixture" if rh.law == "mu_I" else "granular"
+        case.solver["nitsche_viscosity"] = law.nitsche_viscosity
     if sc.mesh.size is None and sc.family in schema.MESH_SIZE_DEFAULTS:     # a user geometry must state it
         sc.mesh["size"] = schema.MESH_SIZE_DEFAULTS[sc.family]
     if ph.interface_params.thickness is None and sc.mesh.size is not None:
@@ -659,22 +659,7 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
     if seg.interface_transport == "fraction" and not (ph.segregation and ph.interface):
         fail("physics.segregation_params.interface_transport", "fraction sets how the fines ride on the level "
              "set; it needs physics.segregation and physics.interface true: remove it")
-    rh = ph.rheology
-    for block, what in (("temperature", "granular temperature"), ("fluidity", "granular fluidity")):
-        needed = schema.LAW_BLOCK[rh.law] == block
-        if ph[block] and not needed:
-            fail(f"physics.{block}", f"the rheology law {rh.law!r} has no {what}: set it false or leave it out")
-        elif block == "fluidity" and needed and ph.flow and not ph[block]:
-            # (artoni_theta without T1 runs at a constant theta_initial; the fluidity law has no such state)
-            fail(f"physics.{block}", f"the rheology law {rh.law!r} needs the {what}: set it true or leave it out")
-    if rh.law != "artoni_theta" and not rh.mu_s < rh.mu_2:
-        fail("physics.rheology.mu_2", f"must exceed physics.rheology.mu_s ({rh.mu_s:g}): mu(I) rises from mu_s to mu_2")
-    if rh.law == "mu_I" and rh.regularisation == "barker_gray":
-        from .closures.mu_of_I import regularisation_constants   # pure arithmetic, no UFL evaluated
-        try:
-            regularisation_constants(rh.mu_s, rh.mu_2, rh.I_0, rh.mu_infinity, rh.regularisation_alpha)
-        except ValueError as exc:
-            fail("physics.rheology.regularisation", f"{exc}; use regularisation: none")
+    rheology_laws.check_case(case, fail)
     if ph.temperature and not ph.flow:
         fail("physics.temperature", "needs physics.flow: true")
     if mat.side_wall_friction is not None:

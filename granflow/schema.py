@@ -9,8 +9,10 @@ measuring, the measurement is in docs/calibration.md, which the source names.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional
+
+from . import rheology_laws
+from .param import B, F, I, Param, S  # noqa: F401 (Param: the schema's entries, for its readers)
 
 FAMILIES = ("drum", "sdc", "adc", "silo", "tall_silo", "gmsh")
 TUMBLERS = ("drum", "sdc", "adc")
@@ -26,75 +28,11 @@ FINES_STABILISATIONS = ("streamline_diffusion", "supg")
 FINES_INTERFACE_TRANSPORTS = ("volume", "fraction")
 # The PETSc objects a run builds: an option for anything else would be silently ignored (case.py refuses it).
 PETSC_OPTION_PREFIXES = ("snes_", "ksp_", "pc_", "mat_", "fieldsplit_", "sub_")
-RHEOLOGY_LAWS = ("artoni_theta", "mu_I", "nonlocal_fluidity")
-MU_I_REGULARISATIONS = ("barker_gray", "none")
-FLUIDITY_MASS = ("lumped", "consistent")
-# What each rheology law needs of the other blocks and which defaults it changes (applied in case.resolve):
-# artoni_theta's viscosity is a function of theta (T1); mu_I's of p and |gamma_dot| only.
-# nonlocal_fluidity's viscosity is p/g with the granular fluidity g of its own PDE (F1).
-LAW_BLOCK = {"artoni_theta": "temperature", "mu_I": None, "nonlocal_fluidity": "fluidity"}
-LAW_DEFAULTS = {"artoni_theta": {"eta_min": 1.0, "eta_max": 1.0e5}, "mu_I": {"eta_min": 0.03, "eta_max": 1.0e4},
-                "nonlocal_fluidity": {"eta_min": 0.03, "eta_max": 1.0e4}}
+# The rheology laws are registered objects (rheology_laws/): each owns its keys of physics.rheology, the
+# defaults it derives and the blocks it needs; the RHEOLOGY table holds the keys they share.
+RHEOLOGY_LAWS = tuple(rheology_laws.LAWS)
 FIELD_NAMES = ("u", "u_lab", "p", "theta", "fluidity", "phi", "eta", "shear_rate", "inertial_number", "omega",
                "fines", "mean_diameter")
-
-
-@dataclass(frozen=True)
-class Param:
-    """One case parameter.
-
-    kind: "float", "int", "bool", "str", "mapping" (free key/value pairs), "list" (of `choices`).
-    gt/ge/lt/le bound numbers; choices bound strings and list items; optional allows null.
-    """
-    kind: str
-    default: Any
-    unit: str = "-"
-    doc: str = ""
-    source: str = ""
-    gt: Optional[float] = None
-    ge: Optional[float] = None
-    lt: Optional[float] = None
-    le: Optional[float] = None
-    choices: Optional[Tuple[str, ...]] = None
-    optional: bool = False
-    required: bool = False
-
-    def allowed(self) -> str:
-        """Human-readable statement of the allowed values, used in error messages and docs."""
-        if self.choices is not None:
-            what = "one of " if self.kind != "list" else "a list of "
-            return what + ", ".join(repr(c) for c in self.choices)
-        parts = []
-        if self.gt is not None:
-            parts.append(f"> {self.gt:g}")
-        if self.ge is not None:
-            parts.append(f">= {self.ge:g}")
-        if self.lt is not None:
-            parts.append(f"< {self.lt:g}")
-        if self.le is not None:
-            parts.append(f"<= {self.le:g}")
-        kind = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
-                "mapping": "a mapping of key: value", "floats": "a list of numbers"}.get(self.kind, self.kind)
-        text = kind + (" " + " and ".join(parts) if parts else "")
-        if self.optional:
-            text += " (or null)"
-        return text
-
-
-def F(default, unit="-", doc="", source="", **kw) -> Param:
-    return Param("float", default, unit, doc, source, **kw)
-
-
-def I(default, unit="-", doc="", source="", **kw) -> Param:  # noqa: E743 - short constructor name
-    return Param("int", default, unit, doc, source, **kw)
-
-
-def B(default, doc="", source="") -> Param:
-    return Param("bool", default, "-", doc, source)
-
-
-def S(default, doc="", choices=None, source="", **kw) -> Param:
-    return Param("str", default, "-", doc, source, choices=choices, **kw)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -252,52 +190,32 @@ MATERIAL: Dict[str, Param] = {
 }
 
 RHEOLOGY: Dict[str, Param] = {
-    "law": S("artoni_theta", "granular rheology: artoni_theta, eta_g(theta) with the granular temperature T1 "
-             "(the thesis's model, R1); mu_I, the local mu(I) law (R2) with no temperature field; "
-             "nonlocal_fluidity, eta_g = p/g with the granular fluidity g of a nonlocal PDE (F1)",
-             choices=RHEOLOGY_LAWS, source="thesis ch. 2 (artoni_theta); Jop, Forterre & Pouliquen 2006 (mu_I); "
-                                           "Kamrin & Koval 2012, Henann & Kamrin 2013 (nonlocal_fluidity)"),
-    "mu_s": F(0.38, "-", "mu_I: static friction coefficient mu_s = tan(20.9 deg)", gt=0,
+    "law": S("artoni_theta", "granular rheology: " + "; ".join(f"{name}, {law.description}"
+                                                           for name, law in rheology_laws.LAWS.items()),
+             choices=RHEOLOGY_LAWS,
+             source="; ".join(f"{law.source} ({name})" for name, law in rheology_laws.LAWS.items())),
+    "mu_s": F(0.38, "-", "the yield friction mu_s = tan(20.9 deg) of the friction laws (mu(I) and the laws built on its constants)", gt=0,
               source="Jop, Forterre & Pouliquen (2006), glass beads d = 0.5 mm"),
-    "mu_2": F(0.64, "-", "mu_I: limiting friction coefficient mu_2 = tan(32.76 deg) at large I", gt=0,
+    "mu_2": F(0.64, "-", "the limiting friction mu_2 = tan(32.76 deg) of mu(I) at large I", gt=0,
               source="Jop, Forterre & Pouliquen (2006), glass beads"),
-    "I_0": F(0.279, "-", "mu_I: inertial number scale I_0 of mu(I)", gt=0,
+    "I_0": F(0.279, "-", "the inertial number scale I_0 of mu(I)", gt=0,
              source="Jop, Forterre & Pouliquen (2006), glass beads"),
-    "mu_infinity": F(0.0, "-", "mu_I: coefficient of the I^2 term of Barker & Gray's extended curve "
-                     "(mu_s I_0 + mu_2 I + mu_inf I^2)/(I_0 + I); 0 = Jop et al.'s law", ge=0,
-                     source="Barker & Gray (2017) eq. 6.2 (they use 0.05 for well-posedness at high I)"),
-    "regularisation": S("barker_gray", "mu_I: below the well-posed range (I < I_1) mu(I) = sqrt(alpha/ln(A/I)) "
-                        "(barker_gray: no yield, exponentially slow creep below mu_s) or the unregularised law "
-                        "(none: a yield stress held by the eta_max cap)", choices=MU_I_REGULARISATIONS,
-                        source="Barker & Gray (2017), eqs 6.3-6.4"),
-    "nonlocal_amplitude": F(0.48, "-", "nonlocal_fluidity: A of the cooperativity length xi = A d/sqrt(|mu - mu_s|)",
-                            gt=0, source="Henann & Kamrin (2013), glass beads"),
-    "fluidity_mass": S("lumped", "nonlocal_fluidity: how F1's reaction term |mu - mu_s| (g - g_loc) is integrated: lumped "
-                       "(vertex quadrature: the discrete g stays >= 0, as the exact one) or consistent (the full "
-                       "P1 mass, which undershoots where xi << h; every nonlocal result before 2026-12-21 used it)",
-                       choices=FLUIDITY_MASS,
-                       source="measured: consistent failed the ADC at 0.035 s (g -0.45 in the band), lumped ran "
-                              "(docs/model.md, nonlocal_fluidity)"),
-    "yield_smoothing": F(1.0e-2, "-", "nonlocal_fluidity: |mu - mu_s| and (mu - mu_s)+ of F1 are smoothed over this "
-                         "width of the stress ratio (their kinks at yield stall Newton)", gt=0,
-                         source="measured: 1e-3 stalled Newton on the thesis drum, 1e-2 ran "
-                                "(docs/calibration.md#physics-rheology-yield-smoothing)"),
-    "interface_pressure_band": F(None, "-", "mu_I and nonlocal_fluidity: where the diffuse interface's band b eps_phi "
+    "interface_pressure_band": F(None, "-", "the laws of the pressure (not artoni_theta): where the diffuse interface's band b eps_phi "
                                  "(b this) is thicker than a grain, the pressure floor p_s in it grows to the band's "
                                  "weight, by rho_g |g| (b eps_phi - d) (1 - phi_s(phi)): the mesh does not resolve "
                                  "the band's pressure; 0 = the grain layer's floor everywhere; null = 2 in tumblers, "
-                                 "in silos 2 for nonlocal_fluidity and 0 for mu_I", ge=0, optional=True,
+                                 "in silos the law's (" + ", ".join(f"{n} {law.silo_interface_band:g}" for n, law in
+                                                                  rheology_laws.LAWS.items() if law.pressure_band) + ")", ge=0, optional=True,
                                  source="measured: 0 and 1 ran away in the thesis drum, 2 held; silos with mu_I 0 "
                                         "(docs/calibration.md#physics-rheology-interface-pressure-band)"),
-    "regularisation_alpha": F(1.9, "-", "mu_I: alpha of the partial regularisation", gt=0,
-                              source="Barker & Gray (2017)"),
     "eta_max": F(None, "Pa s", "smooth cap of eta_g (static material creeps at ~mu p/eta_max); null = the law's "
-                 "default (artoni_theta 1e5, mu_I 1e4)", gt=0, optional=True,
+                 "default (" + ", ".join(f"{n} {law.defaults['eta_max']:g}" for n, law in rheology_laws.LAWS.items()) + ")", gt=0, optional=True,
                  source="assumption (model.md): measure its effect; mu_I at 1e5 (3 mm DEM drum): Newton stalled "
                         "at its round-off floor and dt fell to 5e-5 s by t = 0.06 s; at 1e4 dt_max, 1 iteration"),
     "eta_min": F(None, "Pa s", "smooth lower bound of eta_g: unconfined granular films at walls cannot turn "
-                 "water-like and run away; null = the law's default (artoni_theta 1; mu_I 0.03, its flowing layers "
-                 "are at 0.2-2 Pa s)", ge=0, optional=True,
+                 "water-like and run away; null = the law's default (" + ", ".join(
+                     f"{n} {law.defaults['eta_min']:g}" for n, law in rheology_laws.LAWS.items()) + "; mu_I's "
+                 "flowing layers are at 0.2-2 Pa s)", ge=0, optional=True,
                  source="assumption: an order below the flowing zones' viscosity; mu_I, 4 mm DEM drum to 3 s: with 0 "
                         "and 0.01 a film at the upper contact line ran away (14 m/s) at 2.28 / 2.57 s, with 0.03 it "
                         "completed (611 steps, 25 rejected)"),
@@ -319,6 +237,8 @@ RHEOLOGY: Dict[str, Param] = {
     "theta_inertia": F(1.0, "-", "c_theta of T1c: multiplies the theta storage and transport c_theta (3/2) rho "
                        "(d theta/dt + u.grad theta), i.e. the theta relaxation time; 1 = model.md's T1", gt=0,
                        source="model.md (T1); the tumbler cases use 0.1, measured: docs/model.md (T1c)"),
+    # the laws' own keys (rheology_laws/)
+    **{key: param for law in rheology_laws.LAWS.values() for key, param in law.params.items()},
 }
 
 PERCOLATION: Dict[str, Param] = {
@@ -546,8 +466,9 @@ SOLVER: Dict[str, Any] = {
                                 "(docs/calibration.md#solver-nitsche-penalty)"),
     "nitsche_viscosity": S(None, "the viscosity eta of the walls' Nitsche penalty beta eta/h (u.n)(v.n): granular "
                            "(eta_g, also where air touches the wall), or mixture (the mixture's, P2: the air's where "
-                           "air touches the wall); null = the law's: granular (artoni_theta, nonlocal_fluidity), "
-                           "mixture (mu_I)", choices=("granular", "mixture"), optional=True,
+                           "air touches the wall); null = the law's (" + ", ".join(
+                               f"{n} {law.nitsche_viscosity}" for n, law in rheology_laws.LAWS.items()) + ")",
+                           choices=("granular", "mixture"), optional=True,
                            source="measured: on the mixture's the funnel silo's wall leaked 1.9 % of the discharge "
                                   "through its air and two silo runs failed; mu_I's eta_g in air is its cap, which "
                                   "stalled its start-ups (docs/calibration.md#solver-nitsche-viscosity)"),
@@ -572,7 +493,7 @@ SOLVER: Dict[str, Any] = {
                         "atol", ge=0,
                         source="measured: with 0 a silo's balances closed to 6e-4 only, with 1 to 1e-7 "
                                "(docs/calibration.md#solver-min-iterations)"),
-    "viscosity_derivative": F(1.0, "-", "mu_I and nonlocal_fluidity: the fraction alpha of the granular viscosity's "
+    "viscosity_derivative": F(1.0, "-", "the laws of the pressure (not artoni_theta): the fraction alpha of the granular viscosity's "
                               "derivative kept in Newton's Jacobian (1 = Newton; 0 = Picard for the viscosity, "
                               "eta D(du) only); the residual, hence the solution, is the same", ge=0, le=1,
                               source="measured: 1 best on the DEM silo; 0.9 helps the ADC and mu_I hoppers as a retry "

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import ufl
 
-from ..closures import fluidity, mu_of_I, rheology
+from .. import rheology_laws
+from ..closures import rheology
 from .segregation import omega_expression
 
 
@@ -43,25 +44,15 @@ class Mixture:
             self.theta = c(rh.theta_initial)
         p_s = self.p_floor
         band = rh.interface_pressure_band * case.physics.interface_params.thickness
-        if f.phi is not None and rh.law != "artoni_theta" and band > mat.diameter:
+        if f.phi is not None and rheology_laws.law(rh.law).pressure_band and band > mat.diameter:
             # The band's pressure is unresolved below its weight: where the band is thicker than a grain
             # the floor rises to the band's weight.
             p_s = p_s + c(mat.density * case.physics.gravity * (band - mat.diameter)) * (1 - self.phi)
         self.p_plus = rheology.positive_part(f.p.now, p_s) if f.p is not None else None
         self.particle_density = c(mat.density / mat.solid_fraction)
-        if rh.law in ("mu_I", "nonlocal_fluidity") and self.p_plus is None:
-            self.eta_g = None          # these laws need the pressure: no viscosity without the flow block
-        elif rh.law == "nonlocal_fluidity":
-            eta = fluidity.viscosity(f.fluidity.now, self.p_plus, self.shear_floor, self.eta_max)  # (F1)
-            self.eta_g = self.eta_min + self.damped_derivative(eta)
-        elif rh.law == "mu_I":
-            eta = mu_of_I.viscosity(self.shear, self.p_plus, self.diameter, self.particle_density, rh,
-                                    self.eta_max)                                                  # (R2)
-            self.eta_g = self.eta_min + self.damped_derivative(eta)
-        else:
-            self.eta_g = rheology.granular_viscosity(self.theta, self.diameter, self.rho_g, self.eta0,
-                                                     self.theta_star, self.eta_max, self.theta_min,
-                                                     self.eta_min)                               # (R1)
+        law = rheology_laws.law(rh.law)
+        # a law of the pressure has no viscosity without the flow block
+        self.eta_g = None if law.needs_pressure and self.p_plus is None else law.viscosity(self)
         self.eta = None if self.eta_g is None else rheology.mixture_viscosity(self.phi, self.eta_g, self.eta_a)  # (P2)
         self.conductivity = self.k0 * self.rho_g * self.diameter ** 2                    # k' = k0 rho_g d^2
         # Closed tumblers: the weight of the air pressure relief (flow.py): 1 in pure air (phi < phi_r),

@@ -3,7 +3,7 @@ the discharge (or at the run's last output): heap.json and plots/heap.png.
 
 - the heap's angle on each flank: a straight line fitted to the phi = 1/2 surface (the upper contour at
   each x) between 20 % and 80 % of the way from the feed's edge to the wall, against the law's angle of
-  repose atan(mu_s) (mu_I, nonlocal_fluidity; artoni_theta: atan(material.friction));
+  repose, the arctangent of the law's static friction (rheology_laws: RheologyLaw.repose_friction);
 - the segregation across the heap (Fan et al. 2014, bounded heaps: fines-rich under the feed, coarse at the
   foot): the mean fines fraction of the granular material (phi > 1/2) in the columns under the feed
   (within a quarter of the way to the wall) and at the foot (the outer quarter), area- (axisymmetric:
@@ -18,6 +18,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from .. import rheology_laws
 from ..output import json_text
 from ..output.disk import replace_text
 from .fields import FieldSeries, cell_areas, cell_mean, level_segments
@@ -27,9 +28,7 @@ FEED_QUARTER = 0.25
 
 
 def repose_angle(case) -> float:
-    rh = case.physics.rheology
-    mu = case.material.friction if rh.law == "artoni_theta" else rh.mu_s
-    return math.degrees(math.atan(mu))
+    return math.degrees(math.atan(rheology_laws.law(case.physics.rheology.law).repose_friction(case)))
 
 
 def heap_measures(x, cells, phi, omega, centre: float, half_feed: float, walls, axisymmetric: bool):
