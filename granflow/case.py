@@ -19,7 +19,11 @@ import re
 import yaml
 
 from . import rheology_laws, schema
+from .geometry import MIN_CELLS, cell_estimate, scene_outline
+from .geometry.silo import silo_height
+from .geometry.user_file import FileGeometryError
 from .measured import read_columns
+from .physics.outlet import beverloo_width
 from .schema import Param
 
 
@@ -594,7 +598,7 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
                  + ", ".join(schema.PETSC_OPTION_PREFIXES) + " (without the leading '-'); PETSc would ignore "
                  "it silently")
     if case.solver.petsc_options:
-        from .petsc_options import rejected
+        from .petsc_options import rejected      # petsc4py: loaded only for a case that sets PETSc options
         for key, message in rejected(case.solver.petsc_options).items():
             fail(f"solver.petsc_options.{key}", f"PETSc rejects the value {case.solver.petsc_options[key]!r}: "
                  f"{message}")
@@ -625,7 +629,6 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
     else:
         if g.outlet_width >= g.diameter:
             fail("scene.geometry.outlet_width", f"must be smaller than the diameter ({g.diameter:g} m)")
-        from .geometry.silo import silo_height  # the geometry module owns the shape
         top = silo_height(g)
         if g.fill_level >= top:
             fail("scene.geometry.fill_level", f"must lie below the silo top at {top:g} m")
@@ -725,8 +728,6 @@ WHY_BEVERLOO = {"beverloo": "outlet_mode beverloo imposes that law's rate",
 def _check_beverloo_width(case: CaseDraft, fail) -> None:
     """Beverloo's law (outlet_mode beverloo, and a free orifice's rate estimate) needs an orifice wider than
     its empty annulus k d (physics/outlet.discharge_rate)."""
-    from .geometry import scene_outline
-    from .physics.outlet import beverloo_width
     op = case.operation
     outline = scene_outline(case)
     if beverloo_width(case, outline) <= 0:
@@ -741,8 +742,6 @@ def _check_beverloo_width(case: CaseDraft, fail) -> None:
 def _check_user_geometry(case: CaseDraft, source: str) -> None:
     """scene.family gmsh: the file is there and describes a domain granflow can mesh (read with gmsh, not
     meshed), with the keys its equipment needs; the file's path is made absolute."""
-    from .geometry import scene_outline
-    from .geometry.user_file import FileGeometryError
 
     sc, g = case.scene, case.scene.geometry
     path = named_file(source, "scene.geometry.file", g.file)
@@ -767,6 +766,20 @@ def _check_user_geometry(case: CaseDraft, source: str) -> None:
         if not y_lo < g.fill_level < y_hi or g.fill_level <= outlet_y:
             raise CaseError(source, "scene.geometry.fill_level", f"must lie above the outlet (y = {outlet_y:g} m) "
                             f"and below the top of the domain (y = {y_hi:g} m)")
+
+
+def check_mesh_size(case) -> int:
+    """Refuse, before any meshing, a mesh whose estimated cell count is below MIN_CELLS or above
+    scene.mesh.max_cells; returns the estimate."""
+    n = cell_estimate(scene_outline(case), case.scene.mesh)
+    limit = case.scene.mesh.max_cells
+    if n < MIN_CELLS:
+        raise CaseError(case.source, "scene.mesh.size", f"about {n} cells (estimated from the sizes) is too "
+                        f"coarse to resolve anything; at least {MIN_CELLS}: use a smaller size")
+    if n > limit:
+        raise CaseError(case.source, "scene.mesh", f"about {n:,} cells (estimated from the sizes) is more than "
+                        f"scene.mesh.max_cells = {limit:,}: use larger sizes, or raise max_cells if you mean it")
+    return n
 
 
 def available_fields(case: Case) -> List[str]:

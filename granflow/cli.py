@@ -14,7 +14,7 @@ from typing import List, Optional
 # cores. The user's own setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .case import CaseError, load_case  # noqa: E402
+from .case import CaseError, check_mesh_size, load_case  # noqa: E402
 from .output import json_text  # noqa: E402
 from .output.disk import WriteError  # noqa: E402
 
@@ -168,7 +168,6 @@ def _main(argv: Optional[List[str]] = None) -> int:
         else:
             case = load_case(args.case, args.overrides)
             if args.command in ("check", "mesh", "run"):          # check makes every check run makes
-                from .geometry import check_mesh_size
                 check_mesh_size(case)
     except CaseError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)

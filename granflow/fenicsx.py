@@ -18,6 +18,8 @@ import dolfinx.fem.petsc as fem_petsc
 from dolfinx.fem import assemble as csr_assembly
 from petsc4py import PETSc
 
+from .gmsh_api import module
+
 # 0.7 on: elements are basix.ufl's and spaces come from fem.functionspace (0.5: ufl's elements, FunctionSpace)
 BASIX_ELEMENTS = hasattr(fem, "functionspace")
 
@@ -281,7 +283,6 @@ def stack() -> str:
     import dolfinx
 
     from . import __version__
-    from .geometry.gmsh_api import module
     gmsh = module()
     petsc = ".".join(str(v) for v in PETSc.Sys.getVersion())
     return f"dolfinx {dolfinx.__version__} | PETSc {petsc} | gmsh {gmsh.__version__} | granflow {__version__}"

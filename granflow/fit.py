@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from .case import CaseError, load_case
+from .case import CaseError, check_mesh_size, load_case
 from .output import json_text
 from .output.disk import replace_text, writing
 
@@ -116,7 +116,6 @@ class Fit:
             raise CaseError(case.source, "scene.family", "fit calibrates against a silo outlet curve: needs a silo "
                                                          "case with physics.segregation: true")
         value_at(case, key)                                   # the key exists and is a number
-        from .geometry import check_mesh_size
         check_mesh_size(case)
         if max_trials < 1:
             raise CaseError("--max-trials", "", f"{max_trials}: at least 1")

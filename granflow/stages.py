@@ -16,16 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import List
 
-from .physics.outlet import planar_depth
-
 BOUNDARY_TOLERANCE = 1e-9          # relative: a time within this of a stage's end belongs to that stage
-
-
-def fill_volume(case, outline) -> float:
-    """The real volume of the bed below the fill level (planar: times the planar depth)."""
-    if outline.axisymmetric:
-        return outline.fill_volume()
-    return outline.fill_area() * planar_depth(case)
 
 
 @dataclass(frozen=True)
@@ -71,11 +62,13 @@ class Schedule:
                 for n, e in zip(self.names, self.ends)]
 
 
-def schedule(case, outline) -> Schedule:
+def schedule(case, fill_volume: float) -> Schedule:
+    """The case's stages; fill_volume: the real volume a fill stage feeds (physics.feed.fill_volume), which
+    at operation.fill_rate sets its duration."""
     op = case.operation
     names = list(op.stages) if case.is_silo else ["rotation"]
     ends, t = [], 0.0
     for name in names[:-1]:
-        t += fill_volume(case, outline) / op.fill_rate if name == "fill" else op.rest_time
+        t += fill_volume / op.fill_rate if name == "fill" else op.rest_time
         ends.append(t)
     return Schedule(names, ends + [math.inf])

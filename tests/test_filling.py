@@ -9,7 +9,8 @@ import pytest
 from conftest import CASES, run_cli
 from granflow.case import CaseError, load_case
 from granflow.geometry import scene_outline
-from granflow.stages import fill_volume, schedule
+from granflow.physics.feed import fill_volume
+from granflow.stages import schedule
 from granflow.output.table import read_rows
 
 FILL = ["operation.stages=[fill, rest, discharge]", "operation.fill_rate=2e-5", "operation.fill_width=0.012"]
@@ -49,7 +50,7 @@ def test_schedule_fills_the_bed_of_the_fill_level():
     volume of the outline), then the rest; a step ending on a stage's end belongs to it."""
     case = load_case(CASES / "silo_funnel.yaml", FILL + ["operation.rest_time=0.5"])
     outline = scene_outline(case)
-    s = schedule(case, outline)
+    s = schedule(case, fill_volume(case, outline))
     t_fill = outline.fill_volume() / 2e-5
     assert fill_volume(case, outline) == outline.fill_volume()
     assert s.ends[0] == pytest.approx(t_fill, rel=1e-12) and s.ends[1] == pytest.approx(t_fill + 0.5, rel=1e-12)
@@ -92,7 +93,7 @@ def test_fill_rest_discharge_end_to_end(tmp_path):
     probe = tmp_path / "probe.yaml"
     probe.write_text(FILLED_SILO.replace("END", "1.0"))
     case = load_case(probe)
-    s = schedule(case, scene_outline(case))
+    s = schedule(case, fill_volume(case, scene_outline(case)))
     t_fill, t_open = s.ends[0], s.ends[1]
     path = tmp_path / "filled.yaml"
     path.write_text(FILLED_SILO.replace("END", f"{t_open + 0.3:.6f}"))

@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 from typing import Optional
 
+from ..gmsh_api import module
 from . import double_cone, drum, silo, user_file
 from .mesher import SceneMesh, build_scene_mesh, mesh_measures, write_xdmf  # noqa: F401
 from .shapes import BOUNDARY_IDS, Outline  # noqa: F401
@@ -49,26 +50,8 @@ def cell_estimate(outline: Outline, mesh_opts) -> int:
     return int(round(n))
 
 
-def check_mesh_size(case) -> int:
-    """Refuse, before any meshing, a mesh whose estimated cell count is below MIN_CELLS or above
-    scene.mesh.max_cells; returns the estimate."""
-    from ..case import CaseError
-
-    n = cell_estimate(scene_outline(case), case.scene.mesh)
-    limit = case.scene.mesh.max_cells
-    if n < MIN_CELLS:
-        raise CaseError(case.source, "scene.mesh.size", f"about {n} cells (estimated from the sizes) is too "
-                        f"coarse to resolve anything; at least {MIN_CELLS}: use a smaller size")
-    if n > limit:
-        raise CaseError(case.source, "scene.mesh", f"about {n:,} cells (estimated from the sizes) is more than "
-                        f"scene.mesh.max_cells = {limit:,}: use larger sizes, or raise max_cells if you mean it")
-    return n
-
-
 def build_mesh(case, comm, cache_dir: Optional[Path] = None) -> SceneMesh:
-    from .gmsh_api import module
     gmsh = module()
-
     cache = Path(cache_dir) if cache_dir is not None else Path("meshes") / case.name
     # gmsh's version is part of the key: another gmsh meshes the same scene differently (4.8 and 4.13 differ)
     key = f"{case.scene_hash()}-gmsh{gmsh.__version__}"

@@ -14,6 +14,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from ..gmsh_api import module, session
 from ..output.disk import replace_text
 from .shapes import BOUNDARY_IDS, DOMAIN_ID, Outline
 from .user_file import open_in_gmsh
@@ -88,7 +89,6 @@ def tag_boundaries(mesh, markers: Dict[str, object]):
 
 def generate_msh(outline: Outline, mesh_opts, path: Path) -> None:
     """Build the outline in gmsh, mesh it with triangles and write `path` (.msh). Rank 0 only."""
-    from .gmsh_api import session
 
     with session() as gmsh:
         gmsh.model.add(outline.family)
@@ -158,7 +158,6 @@ def load_msh(path: Path, comm) -> tuple:
     import contextlib
 
     from .. import fenicsx
-    from .gmsh_api import module, session
 
     with session() if comm.rank == 0 else contextlib.nullcontext(module()) as gmsh:
         if comm.rank == 0:

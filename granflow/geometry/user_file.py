@@ -20,6 +20,7 @@ from typing import Dict, List, Tuple
 import numpy as np
 
 from .shapes import Outline, polygon_area
+from ..gmsh_api import session
 
 # The boundary names a file may use, per equipment.
 ALLOWED = {"silo": ("wall", "outlet", "top", "axis"), "tumbler": ("wall",)}
@@ -53,7 +54,6 @@ def outline(g, axisymmetric: bool, finest_size: float) -> Outline:
 def _read(path: str, mtime_ns: int, equipment: str, axisymmetric: bool,
           finest_size: float) -> Tuple[Tuple[Tuple[float, float], ...], Tuple[str, ...]]:
     """(vertices, edge names) of the file's boundary loop, counter-clockwise; cached per file version."""
-    from .gmsh_api import session
 
     with session(readConfigFiles=False) as gmsh:
         try:

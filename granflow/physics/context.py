@@ -3,7 +3,7 @@ discretisation and the fields (physics/state.py: each solved for or imposed)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, Optional
+from typing import Any, Dict, Optional
 
 import numpy as np
 import ufl
@@ -13,7 +13,6 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .. import fenicsx
-from ..case import Case
 from ..geometry.shapes import BOUNDARY_IDS
 from .operators import Operators
 from .state import Fields
@@ -57,7 +56,7 @@ class TimeDerivative:
 
 @dataclass
 class Context:
-    case: Case
+    case: Any                      # the resolved case (case.Case)
     mesh: dmesh.Mesh
     facet_tags: fenicsx.MeshTags
     ops: Operators

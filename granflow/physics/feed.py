@@ -25,11 +25,19 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from .outlet import volume_depth
+from .outlet import planar_depth, volume_depth
 
 HEIGHT_CELLS = 4.0              # the source's height h_f in bulk mesh sizes
 HEAP_PHI = 0.9                  # the heap is where phi >= this: the falling grains under the source are not
                                 # (at 1/2 the source would count them and climb on them)
+
+
+def fill_volume(case, outline) -> float:
+    """The real volume of the bed below the fill level, what a fill stage feeds (planar: times the planar
+    depth)."""
+    if outline.axisymmetric:
+        return outline.fill_volume()
+    return outline.fill_area() * planar_depth(case)
 
 
 class FeedSource:

@@ -30,7 +30,7 @@ from .state import Field, Fields
 from .temperature import Temperature
 from .mixture import Mixture
 from .operators import Operators
-from .feed import FeedSource
+from .feed import FeedSource, fill_volume
 from .outlet import discharge_rate, mean_cylinder_velocity, outflow_velocity, outlet_profile, volume_depth
 
 # Every equation block, in the order of the mixed space; a case switches each on by physics.<name>
@@ -104,7 +104,7 @@ class Model:
             index.setflags(write=False)
             self._dofs[f] = index
         self.mixture = Mixture(ctx)
-        self.schedule = stages.schedule(case, scene.outline)
+        self.schedule = stages.schedule(case, fill_volume(case, scene.outline))
         if self.schedule.feeds:
             ctx.feed = FeedSource(ctx, case, scene.outline, self._phi_space())  # placed before each step
 
