@@ -18,12 +18,11 @@ import re
 
 import yaml
 
-from . import rheology_laws, schema
+from . import outlet_modes, rheology_laws, schema
 from .geometry import MIN_CELLS, cell_estimate, scene_outline
 from .geometry.silo import silo_height
 from .geometry.user_file import FileGeometryError
 from .measured import read_columns
-from .physics.outlet import beverloo_width
 from .schema import Param
 
 
@@ -622,10 +621,6 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
         if sc.regime is not None:
             fail("scene.regime", "selects the geometry defaults of the silo families; a user geometry has none: "
                  "remove it")
-        if case.operation.outlet_mode == "rate" and case.operation.outlet_rate is None:
-            fail("operation.outlet_rate", "required for a user geometry with operation.outlet_mode rate (the "
-                 "default rates belong to the silo families' outlets), a number > 0 (m^3/s); or outlet_mode: "
-                 "free or beverloo")
     else:
         if g.outlet_width >= g.diameter:
             fail("scene.geometry.outlet_width", f"must be smaller than the diameter ({g.diameter:g} m)")
@@ -633,8 +628,8 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
         if g.fill_level >= top:
             fail("scene.geometry.fill_level", f"must lie below the silo top at {top:g} m")
 
-    if case.is_silo and case.operation.outlet_mode != "rate":
-        _check_beverloo_width(case, fail)
+    if case.is_silo:
+        outlet_modes.of(case).check(case, scene_outline(case), fail)
     _check_stages(case, fail)
     if mat.fine_diameter is not None and mat.coarse_diameter is not None \
             and mat.fine_diameter >= mat.coarse_diameter:
@@ -719,24 +714,6 @@ def named_file(source: str, key: str, name: str) -> Path:
     if any(p.is_dir() for p in places):
         raise CaseError(source, key, f"{name!r} is a folder, not a file")
     raise CaseError(source, key, f"no such file {name!r} (looked for {' and '.join(str(p) for p in places)})")
-
-
-WHY_BEVERLOO = {"beverloo": "outlet_mode beverloo imposes that law's rate",
-                "free": "a free orifice's stall criteria are scaled by that law's rate"}
-
-
-def _check_beverloo_width(case: CaseDraft, fail) -> None:
-    """Beverloo's law (outlet_mode beverloo, and a free orifice's rate estimate) needs an orifice wider than
-    its empty annulus k d (physics/outlet.discharge_rate)."""
-    op = case.operation
-    outline = scene_outline(case)
-    if beverloo_width(case, outline) <= 0:
-        width, annulus = outline.outlet()[1], op.beverloo_k * case.material.diameter
-        key = "scene.geometry.outlet_width" if case.scene.family != "gmsh" else "operation.outlet_mode"
-        fail(key, f"the outlet, {width:g} m wide, is no wider than Beverloo's empty annulus k d = "
-             f"{op.beverloo_k:g} x {case.material.diameter:g} m = {annulus:g} m (operation.beverloo_k, "
-             f"material.diameter), so by Beverloo's law it does not flow ({WHY_BEVERLOO[op.outlet_mode]}): widen "
-             "the outlet, or impose a rate with outlet_mode: rate and operation.outlet_rate")
 
 
 def _check_user_geometry(case: CaseDraft, source: str) -> None:

@@ -13,6 +13,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import ufl
 
+from . import outlet_modes
 from .monitors import Monitor
 from .output.outlet_log import OutletLog
 from .output.samples import sample_statistics
@@ -146,14 +147,12 @@ class Discharge(Monitor):
         outflow = self.outflow.mean() if op.stall_window > 0 else rate
         after_ramp = t - self.t_open > op.outlet_ramp + op.stall_window
         if after_ramp and outflow is not None and outflow < op.stall_fraction * self.reference_rate:
-            free = op.outlet_mode == "free"
+            happened, reference, why = outlet_modes.of(self.case).stall_words
             over = f" over the last {op.stall_window:g} s" if op.stall_window > 0 else ""
             return ("completed", "stalled",
-                    f"discharge {'ended' if free else 'stalled'} at {f:.3f} discharged: the granular outflow"
-                    f"{over} fell to {outflow / self.reference_rate:.1%} of the "
-                    f"{'Beverloo estimate' if free else 'discharge rate'} (operation.stall_fraction "
-                    f"= {op.stall_fraction:g}); " + ("the rest stands in dead zones" if free else
-                                                     "the outlet draws air"))
+                    f"discharge {happened} at {f:.3f} discharged: the granular outflow{over} fell to "
+                    f"{outflow / self.reference_rate:.1%} of the {reference} (operation.stall_fraction "
+                    f"= {op.stall_fraction:g}); {why}")
         return None
 
     def stagnant_fraction(self) -> float:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any, Dict, Optional
 
-from . import rheology_laws
+from . import outlet_modes, rheology_laws
 from .param import B, F, I, Param, S  # noqa: F401 (Param: the schema's entries, for its readers)
 
 FAMILIES = ("drum", "sdc", "adc", "silo", "tall_silo", "gmsh")
@@ -22,7 +22,7 @@ REGIMES = ("funnel", "mass")
 PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_theory", "bridgwater",
                     "schlick_2015", "trewhela_2021")
 CONCENTRATION_FACTORS = ("one_minus_omega", "critical_fraction")
-OUTLET_MODES = ("rate", "beverloo", "free")
+OUTLET_MODES = tuple(outlet_modes.MODES)          # registered objects (outlet_modes/), one module each
 SAMPLES_MODES = ("fixed_volume", "equal_mass")
 FINES_STABILISATIONS = ("streamline_diffusion", "supg")
 FINES_INTERFACE_TRANSPORTS = ("volume", "fraction")
@@ -350,9 +350,8 @@ OPERATION: Dict[str, Param] = {
                "surface steady on the mesh; a circular drum only, scene.family drum)", choices=("tumbler", "lab"),
                source="benchmarks/drum_frames.py: 1.8x fewer Newton iterations a revolution, h/d 6.3 d lower "
                       "(docs/validation.md#speed)"),
-    "outlet_mode": S("rate", "silos: outlet velocity from an imposed rate (rate) or Beverloo's law (beverloo), or a "
-                     "free orifice open to the atmosphere (free: traction free, the rate emerges from the flow; "
-                     "air drawn in carries no grains)",
+    "outlet_mode": S("rate", "silos: " + "; ".join(f"{name}, {mode.description}"
+                                                   for name, mode in outlet_modes.MODES.items()),
                      choices=OUTLET_MODES),
     "outlet_rate": F(None, "m^3/s", "silos: imposed volumetric rate; null = regime default "
                      "(2.2e-5 funnel, 1.5e-4 mass, thesis 5.2)", gt=0, optional=True),

@@ -9,7 +9,7 @@ from petsc4py import PETSc
 
 from .. import fenicsx
 
-from .. import frames
+from .. import frames, outlet_modes
 from ..geometry.shapes import BOUNDARY_IDS
 from .block import Block, FieldSpec
 from .operators import regularised_speed
@@ -175,7 +175,7 @@ def dirichlet_conditions(ctx, W, flow_index: int):
         facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["axis"]]
         dofs = fem.locate_dofs_topological(Wu.sub(0), fdim, facets)
         bcs.append(fem.dirichletbc(PETSc.ScalarType(0.0), dofs, Wu.sub(0)))
-    if case.is_silo and ctx.has_boundary("outlet") and case.operation.outlet_mode != "free":
+    if case.is_silo and ctx.has_boundary("outlet") and outlet_modes.of(case).imposed:
         facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["outlet"]]
         Vu, _ = Wu.collapse()
         u_out = fem.Function(Vu)
@@ -186,23 +186,18 @@ def dirichlet_conditions(ctx, W, flow_index: int):
 
 
 def stage_conditions(ctx, W, flow_index: int):
-    """The strong conditions a stage switches (stages.py): {"gate": u = 0 on a free orifice while it is
-    closed (the fill and rest stages)}; the imposed outlets close by their own speed's scale. Each is in
+    """The strong conditions a stage switches (stages.py): {"gate": u = 0 on a traction-free orifice while
+    it is closed (the fill and rest stages)}; the imposed outlets close by their own speed's scale. Each is in
     the model's conditions only while its stage is on."""
     case = ctx.case
     out = {}
-    if case.operation.outlet_mode == "free" and case.operation.stages[0] != "discharge":
+    if not outlet_modes.of(case).imposed and case.operation.stages[0] != "discharge":
         fdim = ctx.mesh.topology.dim - 1
         Wu = W.sub(flow_index)
         Vu, _ = Wu.collapse()
         facets = ctx.facet_tags.indices[ctx.facet_tags.values == BOUNDARY_IDS["outlet"]]
         out["gate"] = fem.dirichletbc(fem.Function(Vu), fem.locate_dofs_topological((Wu, Vu), fdim, facets), Wu)
     return out
-
-
-def set_outlet_velocity(u_out, profile, scale: float) -> None:
-    """u = scale U(x) n_out with n_out = (0, -1) on the horizontal outlet (profile: outlet.outlet_profile)."""
-    u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -scale * profile(x[0])]))
 
 
 class Flow(Block):

@@ -31,7 +31,7 @@ from .temperature import Temperature
 from .mixture import Mixture
 from .operators import Operators
 from .feed import FeedSource, fill_volume
-from .outlet import discharge_rate, mean_cylinder_velocity, outflow_velocity, outlet_profile, volume_depth
+from .outlet import imposed_outlet, mean_cylinder_velocity, outflow_velocity, volume_depth
 
 # Every equation block, in the order of the mixed space; a case switches each on by physics.<name>
 BLOCKS: List[Block] = [Flow(), Temperature(), Fluidity(), Interface(), Segregation()]
@@ -123,20 +123,11 @@ class Model:
         if ctx.feed is not None or self._stage_bcs:
             self.time_hooks.append(self.set_stage)
         if ctx.outlet_velocity is not None:
-            self.outlet_speed, profile = outlet_profile(case, scene.outline)
-            # its interpolant's flux is the discharge rate (it fell 0.16 % short on P2 nodes, 8 % on P1 ones,
-            # with 4 cells across the outlet's half-width)
-            flow.set_outlet_velocity(ctx.outlet_velocity, profile, 1.0)
             n = ufl.FacetNormal(mesh)
-            held = self._scalar("imposed outlet flux", ctx.outlet_velocity, lambda u: ufl.dot(u, n)
-                                * ops.volume_weight * ctx.ds("outlet")) * volume_depth(case, scene.outline)
-            factor = discharge_rate(case, scene.outline) / held
-            self.outlet_speed, profile = factor * self.outlet_speed, (lambda x, f=profile: factor * f(x))
-            ramp, opens = case.operation.outlet_ramp, self.schedule.start("discharge")
-            # closed (u = 0) before the discharge stage; then the ramp to the full speed
-            self.time_hooks.append(lambda t: flow.set_outlet_velocity(
-                ctx.outlet_velocity, profile, float(np.clip((t - opens) / ramp, 0.0, 1.0)) if ramp > 0
-                else float(t > opens)))
+            self.time_hooks.append(imposed_outlet(
+                ctx, case, scene.outline, self.schedule.start("discharge"),
+                lambda u: self._scalar("imposed outlet flux", u, lambda v: ufl.dot(v, n) * ops.volume_weight
+                                       * ctx.ds("outlet")) * volume_depth(case, scene.outline)))
         self.J = ufl.derivative(F, self.w, ufl.TrialFunction(self.W))
         # only a damped viscosity derivative (Mixture.damped_derivative) puts the iterate's copy in the forms
         self._iterate_used = any(c is self.w_iterate for c in ufl.algorithms.extract_coefficients(F))

@@ -1,14 +1,14 @@
-"""The silo outlet: the discharge rate Q (imposed, or Beverloo's law) and the plug-flow speed it sets.
-
-Beverloo (Nedderman 2005): circular orifice Q = C sqrt(g) (D_o - k d)^(5/2); planar slot of width b
-and depth L: Q = C sqrt(g) L (b - k d)^(3/2). In planar runs a volumetric rate is per
-`operation.planar_depth` (which a planar silo must state), so the 2D speed is Q / (b L)."""
+"""The silo outlet: the discharge rate Q of its mode (outlet_modes/: imposed, Beverloo's law, a free
+orifice) and the plug-flow speed it sets. In planar runs a volumetric rate is per `operation.planar_depth`
+(which a planar silo must state), so the 2D speed is Q / (b L)."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import ufl
+
+from .. import outlet_modes
 
 
 def planar_depth(case) -> float:
@@ -25,24 +25,10 @@ def volume_depth(case, outline) -> float:
 
 
 def discharge_rate(case, outline) -> float:
-    """Volumetric discharge rate Q [m^3/s]: imposed (rate), or Beverloo's law (beverloo; and for a free
-    orifice, whose rate the flow sets, Beverloo's estimate: the scale of its stall and stagnation criteria).
-    The orifice's width is the outline's outlet."""
-    op, g = case.operation, case.physics.gravity
-    if op.outlet_mode == "rate":
-        return op.outlet_rate
-    b = beverloo_width(case, outline)
-    if b <= 0:
-        raise ValueError("Beverloo: outlet narrower than k d; impose operation.outlet_rate instead")
-    if outline.axisymmetric:
-        return op.beverloo_C * math.sqrt(g) * b ** 2.5
-    return op.beverloo_C * math.sqrt(g) * planar_depth(case) * b ** 1.5
-
-
-def beverloo_width(case, outline) -> float:
-    """D_o - k d (a slot: b - k d): the orifice's width less Beverloo's empty annulus, the width that flows
-    (none where it is <= 0; the case check refuses that)."""
-    return outline.outlet()[1] - case.operation.beverloo_k * case.material.diameter
+    """Volumetric discharge rate Q [m^3/s] of the case's outlet mode (outlet_modes/): imposed, Beverloo's,
+    or for a free orifice, whose rate the flow sets, Beverloo's estimate (the scale of its stall and
+    stagnation criteria)."""
+    return outlet_modes.of(case).rate(case, outline)
 
 
 def outflow_velocity(ctx):
@@ -50,7 +36,7 @@ def outflow_velocity(ctx):
     what enters carries no grains (phi = c = 0), so the outflow is max(u.n, 0); an imposed outlet only
     discharges, u.n >= 0."""
     un = ufl.dot(ctx.fields.u.now, ufl.FacetNormal(ctx.mesh))
-    return ufl.max_value(un, 0.0) if ctx.case.operation.outlet_mode == "free" else un
+    return un if outlet_modes.of(ctx.case).imposed else ufl.max_value(un, 0.0)
 
 
 def section_area(case, outline, width: float) -> float:
@@ -79,3 +65,25 @@ def outlet_profile(case, outline):
     else:
         u0 = Q * (k + 1) / (k * 2 * a * planar_depth(case))
     return u0, (lambda x: u0 * (1.0 - np.minimum(np.abs(x - x_c) / a, 1.0) ** k))
+
+
+def set_outlet_velocity(u_out, profile, scale: float) -> None:
+    """u = scale U(x) n_out with n_out = (0, -1) on the horizontal outlet (profile: outlet_profile)."""
+    u_out.interpolate(lambda x: np.vstack([np.zeros(x.shape[1]), -scale * profile(x[0])]))
+
+
+def imposed_outlet(ctx, case, outline, opens: float, flux):
+    """An imposed outlet's velocity (ctx.outlet_velocity, the flow block's strong condition): outlet_profile
+    scaled so that its interpolant's real volume flux, flux(u), is the discharge rate Q exactly (unscaled it
+    fell 0.16 % short on P2 nodes, 8 % on P1 ones, with 4 cells across the outlet's half-width); returns the
+    time hook t -> None that sets it: closed (u = 0) before the discharge stage opens at `opens`, then
+    ramped linearly to the full speed over operation.outlet_ramp."""
+    _, profile = outlet_profile(case, outline)
+    set_outlet_velocity(ctx.outlet_velocity, profile, 1.0)
+    factor = discharge_rate(case, outline) / flux(ctx.outlet_velocity)
+    ramp = case.operation.outlet_ramp
+
+    def hook(t: float) -> None:
+        opened = float(np.clip((t - opens) / ramp, 0.0, 1.0)) if ramp > 0 else float(t > opens)
+        set_outlet_velocity(ctx.outlet_velocity, profile, factor * opened)
+    return hook

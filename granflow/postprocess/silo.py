@@ -8,6 +8,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .. import outlet_modes
+from ..case import load_case
 from ..measured import read_columns
 from ..output.table import read_rows
 
@@ -77,18 +79,17 @@ def outlet_air_breakthrough(run_dir: Path) -> Dict[str, object]:
     passes earlier dips the outflow for a step or two only); the fraction of the granular volume discharged
     then; the steps, rejected attempts and wall time after it. Empty for a free orifice, whose rate the flow
     sets; breakthrough_s None when the outflow never fell for good."""
-    import yaml
-
     run_dir = Path(run_dir)
-    op = yaml.safe_load((run_dir / "case.yaml").read_text())["operation"]
-    if op["outlet_mode"] != "rate":
+    case = load_case(run_dir / "case.yaml")
+    op = case.operation
+    if not outlet_modes.of(case).rate_given:
         return {}
     steps = [{k: float(row[k]) for k in ("t", "dt", "granular_volume", "rejected_before", "wall_time")}
              for row in read_rows(run_dir / "steps.csv")]
     volume0 = json.loads((run_dir / "summary.json").read_text())["granular_volume"]["initial"]
-    full = [i for i in range(1, len(steps)) if steps[i]["t"] > op["outlet_ramp"] and
+    full = [i for i in range(1, len(steps)) if steps[i]["t"] > op.outlet_ramp and
             steps[i - 1]["granular_volume"] - steps[i]["granular_volume"]
-            >= BREAKTHROUGH_RATE_FRACTION * op["outlet_rate"] * steps[i]["dt"]]
+            >= BREAKTHROUGH_RATE_FRACTION * op.outlet_rate * steps[i]["dt"]]
     if not full or full[-1] == len(steps) - 1:
         return {"breakthrough_s": None}
     b = full[-1]
