@@ -20,8 +20,7 @@ import yaml
 
 from . import outlet_modes, rheology_laws, schema
 from .geometry import MIN_CELLS, cell_estimate, scene_outline
-from .geometry.silo import silo_height
-from .geometry.user_file import FileGeometryError
+from .geometry import family as geometry_family
 from .measured import read_columns
 from .schema import Param
 
@@ -403,9 +402,7 @@ def _resolve_table(source: str, prefix: str, raw: Any, table: Dict[str, Any],
 
 def equipment(family: str, geometry) -> str:
     """'tumbler' or 'silo' for a scene family (a user geometry, family gmsh, states its equipment)."""
-    if family == "gmsh":
-        return geometry.get("equipment")
-    return "tumbler" if family in schema.TUMBLERS else "silo"
+    return geometry_family(family).equipment_of(geometry)
 
 
 FAMILY_PREFIXES = {"tumblers:": "tumbler", "silos:": "silo"}
@@ -524,9 +521,9 @@ def _check_stages(case: CaseDraft, fail) -> None:
             if op[key] is not None:
                 fail(f"operation.{key}", "belongs to a fill stage: add 'fill' to operation.stages, or remove it")
         return
-    if sc.family == "gmsh":
-        fail("operation.stages", "a fill stage is built for the silo families (silo, tall_silo) so far; a user "
-             "geometry starts filled")
+    if not geometry_family(sc.family).fill_stage:
+        fail("operation.stages", f"a fill stage is built for the silo families ({', '.join(schema.SILOS)}) so far; "
+             f"family {sc.family!r} starts filled")
     for key, what in (("fill_rate", "the granular volume fed per second, a number > 0 (m^3/s)"),
                       ("fill_width", "the width (planar) or diameter (axisymmetric) of the feed, a number > 0 (m)")):
         if op[key] is None:
@@ -549,7 +546,7 @@ def _derived_defaults(case: CaseDraft) -> None:
     fill stage's feed composition (the bed's omega0)."""
     sc, op, ph = case.scene, case.operation, case.physics
     rh = ph.rheology
-    if sc.family in schema.SILOS:
+    if geometry_family(sc.family).regime_defaults:
         if sc.regime is None:
             sc["regime"] = "funnel"
         if op.outlet_rate is None:
@@ -586,7 +583,7 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
         mine = [k for k in keys if given is None or k in given]
         return ", ".join(mine or keys)
 
-    sc, g, mat, ph = case.scene, case.scene.geometry, case.material, case.physics
+    sc, mat, ph = case.scene, case.material, case.physics
     name = case.name
     if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
         fail("name", f"{name!r}: the run folder's name (runs/<name>/), a plain file name without '/'")
@@ -601,33 +598,7 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
         for key, message in rejected(case.solver.petsc_options).items():
             fail(f"solver.petsc_options.{key}", f"PETSc rejects the value {case.solver.petsc_options[key]!r}: "
                  f"{message}")
-    if sc.family == "gmsh":
-        _check_user_geometry(case, source)
-    if case.is_tumbler:
-        if sc.regime is not None:
-            fail("scene.regime", f"only silos have a flow regime; family {sc.family!r} takes none")
-        if sc.axisymmetric:
-            fail("scene.axisymmetric", f"tumblers are planar; family {sc.family!r} cannot be axisymmetric")
-        if "opening" in g and g.opening >= g.cylinder_diameter:
-            fail("scene.geometry.opening", "must be smaller than scene.geometry.cylinder_diameter")
-        if case.operation.frame == "lab":
-            if sc.family != "drum":
-                fail("operation.frame", f"lab needs a wall that turns in itself, a circular drum (scene.family drum); "
-                     f"family {sc.family!r} turns its walls through the lab: use frame tumbler")
-            for key in ("coriolis", "centrifugal"):
-                if ph[key]:
-                    fail(f"physics.{key}", "a tumbler frame's force; operation.frame lab is inertial: remove it")
-    elif sc.family == "gmsh":
-        if sc.regime is not None:
-            fail("scene.regime", "selects the geometry defaults of the silo families; a user geometry has none: "
-                 "remove it")
-    else:
-        if g.outlet_width >= g.diameter:
-            fail("scene.geometry.outlet_width", f"must be smaller than the diameter ({g.diameter:g} m)")
-        top = silo_height(g)
-        if g.fill_level >= top:
-            fail("scene.geometry.fill_level", f"must lie below the silo top at {top:g} m")
-
+    geometry_family(sc.family).check(case, fail, lambda key, name: named_file(source, key, name))
     if case.is_silo:
         outlet_modes.of(case).check(case, scene_outline(case), fail)
     _check_stages(case, fail)
@@ -714,35 +685,6 @@ def named_file(source: str, key: str, name: str) -> Path:
     if any(p.is_dir() for p in places):
         raise CaseError(source, key, f"{name!r} is a folder, not a file")
     raise CaseError(source, key, f"no such file {name!r} (looked for {' and '.join(str(p) for p in places)})")
-
-
-def _check_user_geometry(case: CaseDraft, source: str) -> None:
-    """scene.family gmsh: the file is there and describes a domain granflow can mesh (read with gmsh, not
-    meshed), with the keys its equipment needs; the file's path is made absolute."""
-
-    sc, g = case.scene, case.scene.geometry
-    path = named_file(source, "scene.geometry.file", g.file)
-    if path.suffix != ".geo":
-        raise CaseError(source, "scene.geometry.file", f"{g.file!r}: a gmsh .geo file is needed (its physical "
-                        "curves name the boundaries); a .msh cannot take the case's element sizes")
-    g["file"] = str(path.resolve())
-    if sc.mesh.size is None:
-        raise CaseError(source, "scene.mesh.size", "required for a user geometry (family gmsh): the element size "
-                        "in the bulk, a number > 0 (m)")
-    needed = "fill_fraction" if g.equipment == "tumbler" else "fill_level"
-    if g[needed] is None:
-        raise CaseError(source, f"scene.geometry.{needed}", f"required for a {g.equipment} (a number"
-                        + (" in (0, 1))" if needed == "fill_fraction" else ", m)"))
-    try:
-        shape = scene_outline(case)
-    except FileGeometryError as exc:
-        raise CaseError(source, "scene.geometry.file", f"{path.name}: {exc}") from None
-    if g.equipment == "silo":
-        _, y_lo, _, y_hi = shape.bounds()
-        outlet_y = shape.named_edges("outlet")[0][0][1]
-        if not y_lo < g.fill_level < y_hi or g.fill_level <= outlet_y:
-            raise CaseError(source, "scene.geometry.fill_level", f"must lie above the outlet (y = {outlet_y:g} m) "
-                            f"and below the top of the domain (y = {y_hi:g} m)")
 
 
 def check_mesh_size(case) -> int:

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 from typing import Any, Dict, Optional
 
-from . import outlet_modes, rheology_laws
+from . import geometry, outlet_modes, rheology_laws
 from .param import B, F, I, Param, S  # noqa: F401 (Param: the schema's entries, for its readers)
 
-FAMILIES = ("drum", "sdc", "adc", "silo", "tall_silo", "gmsh")
-TUMBLERS = ("drum", "sdc", "adc")
-SILOS = ("silo", "tall_silo")
-EQUIPMENT = ("silo", "tumbler")        # what a user geometry (family gmsh) is
+# The scene families are registered objects (geometry/family.py, one module each): each owns its geometry
+# keys, its regimes' defaults of them, its default mesh size and its equipment.
+FAMILIES = tuple(geometry.FAMILIES)
+TUMBLERS = tuple(n for n, f in geometry.FAMILIES.items() if f.equipment == "tumbler")
+SILOS = tuple(n for n, f in geometry.FAMILIES.items() if f.equipment == "silo")
 REGIMES = ("funnel", "mass")
 PERCOLATION_LAWS = ("thesis_linear", "thesis_K_of_omega", "thesis_power", "cage_theory", "bridgwater",
                     "schlick_2015", "trewhela_2021")
@@ -36,95 +37,14 @@ FIELD_NAMES = ("u", "u_lab", "p", "theta", "fluidity", "phi", "eta", "shear_rate
 
 
 # --------------------------------------------------------------------------------------------------
-# Scene geometry: one table per family (docs/scenes.md). Silo defaults that depend on the regime are in
-# REGIME_DEFAULTS and override the family table.
+# Scene geometry: each family's table of scene.geometry, and the defaults that depend on the regime (they
+# override the family table), from the families (geometry/); docs/scenes.md
 # --------------------------------------------------------------------------------------------------
-GEOMETRY: Dict[str, Dict[str, Param]] = {
-    "drum": {
-        "diameter": F(0.2, "m", "drum inner diameter D", gt=0,
-                      source="assumption (docs/scenes.md): Fr = 9e-4 at 0.3 rad/s gives R = 0.1 m"),
-        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
-                           source="thesis table 3.2"),
-    },
-    "sdc": {
-        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
-        "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
-                             source="assumption (docs/scenes.md): gives ~1.86 L in 3D"),
-        "cone_half_angle": F(45.0, "deg", "half-angle of both cones", gt=0, lt=90,
-                             source="assumption (docs/scenes.md)"),
-        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
-                     source="assumption (docs/scenes.md)"),
-        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
-                           source="thesis table 3.2"),
-    },
-    "adc": {
-        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
-        "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
-                             source="assumption (docs/scenes.md)"),
-        "steep_cone_half_angle": F(20.0, "deg", "half-angle of the long, steep cone", gt=0, lt=90,
-                                   source="assumption (docs/scenes.md): mass-flow hopper angle of ch. 4"),
-        "short_cone_half_angle": F(45.0, "deg", "half-angle of the short cone", gt=0, lt=90,
-                                   source="assumption (docs/scenes.md)"),
-        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
-                     source="assumption (docs/scenes.md)"),
-        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
-                           source="thesis table 3.2"),
-    },
-    "silo": {
-        "diameter": F(0.1, "m", "cylinder diameter (planar: width)", gt=0,
-                      source="assumption (docs/scenes.md)"),
-        "cylinder_height": F(0.2, "m", "height of the vertical section above the hopper", gt=0,
-                             source="assumption: room for ~1 L of fill plus air"),
-        "hopper_half_angle": F(60.0, "deg", "hopper half-angle from the vertical; 90 = flat bottom", gt=0, le=90,
-                               source="assumption (docs/scenes.md): 60 funnel, 15 mass"),
-        "outlet_width": F(0.012, "m", "outlet diameter (planar: width)", gt=0,
-                          source="assumption (docs/scenes.md): 12 mm funnel, 25 mm mass"),
-        "fill_level": F(0.153, "m", "initial fill height above the outlet", gt=0,
-                        source="assumption: ~1 L in the axisymmetric silo (18 x 55 ml discharged)"),
-    },
-    "tall_silo": {
-        "diameter": F(0.15, "m", "cylinder diameter (planar: width)", gt=0,
-                      source="assumption (docs/scenes.md)"),
-        "cylinder_height": F(0.6, "m", "height of the vertical section above the hopper", gt=0,
-                             source="assumption (docs/scenes.md)"),
-        "hopper_half_angle": F(None, "deg", "hopper half-angle from the vertical; 90 or null = flat bottom",
-                               gt=0, le=90, optional=True,
-                               source="assumption (docs/scenes.md): funnel flat bottom, mass 15 deg"),
-        "outlet_width": F(0.02, "m", "outlet diameter (planar: width)", gt=0,
-                          source="assumption (docs/scenes.md): 20 mm funnel, 30 mm mass"),
-        "fill_level": F(0.5, "m", "initial fill height above the outlet", gt=0,
-                        source="assumption: 0.1 m of air above the fill in the cylinder"),
-    },
-    "gmsh": {
-        "file": S(None, "a gmsh .geo file (path relative to the case file) of one planar surface in z = 0 (y up, "
-                  "against gravity); its physical curves name every boundary: wall, outlet, top, axis "
-                  "(docs/scenes.md)", required=True),
-        "equipment": S(None, "silo (discharges through its `outlet`; `top` open) or tumbler (closed by `wall` "
-                       "only, turning about the rotation centre)", choices=EQUIPMENT, required=True),
-        "fill_level": F(None, "m", "silos: initial fill height y in the file's coordinates (granular below)",
-                        optional=True),
-        "fill_fraction": F(None, "-", "tumblers: filled fraction of the section", gt=0, lt=1, optional=True),
-        "rotation_centre_x": F(0.0, "m", "tumblers: x of the rotation axis in the file's coordinates (the "
-                               "domain is shifted so that the axis is at the origin)"),
-        "rotation_centre_y": F(0.0, "m", "tumblers: y of the rotation axis in the file's coordinates"),
-    },
-}
-
-REGIME_DEFAULTS: Dict[str, Dict[str, Dict[str, Any]]] = {
-    "silo": {
-        "funnel": {"hopper_half_angle": 60.0, "outlet_width": 0.012, "cylinder_height": 0.2,
-                   "fill_level": 0.153},
-        "mass": {"hopper_half_angle": 15.0, "outlet_width": 0.025, "cylinder_height": 0.12,
-                 "fill_level": 0.206},
-    },
-    "tall_silo": {
-        "funnel": {"hopper_half_angle": None, "outlet_width": 0.02, "fill_level": 0.5},
-        "mass": {"hopper_half_angle": 15.0, "outlet_width": 0.03, "fill_level": 0.724},
-    },
-}
-
+GEOMETRY: Dict[str, Dict[str, Param]] = {name: f.params for name, f in geometry.FAMILIES.items()}
+REGIME_DEFAULTS: Dict[str, Dict[str, Dict[str, Any]]] = {name: f.regime_defaults
+                                                         for name, f in geometry.FAMILIES.items() if f.regime_defaults}
 # Default element sizes per family (m): the finest that keeps a default run at minutes on 2 cores.
-MESH_SIZE_DEFAULTS = {"drum": 0.006, "sdc": 0.006, "adc": 0.006, "silo": 0.004, "tall_silo": 0.008}
+MESH_SIZE_DEFAULTS = {name: f.mesh_size for name, f in geometry.FAMILIES.items() if f.mesh_size is not None}
 
 MESH: Dict[str, Param] = {
     "size": F(None, "m", "element size in the bulk; null = family default "

@@ -1,31 +1,26 @@
-"""Scene geometry: one outline builder per family, one gmsh mesher for all.
+"""Scene geometry: the scene families (family.py: one registered object per family, from its module here),
+one gmsh mesher for all.
 
 `scene_outline(case)` is pure geometry (exact measures, used by validation and tests);
 `build_mesh(case, comm)` returns the distributed, tagged mesh (cached under meshes/<case name>/).
 """
 from __future__ import annotations
 
+import importlib
 import math
+import pkgutil
 from pathlib import Path
 from typing import Optional
 
 from ..gmsh_api import module
-from . import double_cone, drum, silo, user_file
+from .family import FAMILIES, family  # noqa: F401 (the registry, for the case and the schema)
+from . import drum, double_cone, silo, user_file  # noqa: F401,E402 (the built-in families register, in this order)
 from .mesher import SceneMesh, build_scene_mesh, mesh_measures, write_xdmf  # noqa: F401
 from .shapes import BOUNDARY_IDS, Outline  # noqa: F401
 
 
 def scene_outline(case) -> Outline:
-    sc = case.scene
-    if sc.family == "drum":
-        return drum.outline(sc.geometry)
-    if sc.family in ("sdc", "adc"):
-        return double_cone.outline(sc.geometry, sc.family)
-    if sc.family == "gmsh":
-        m = sc.mesh
-        finest = min(s for s in (m.size, m.wall_size, m.outlet_size, m.surface_size) if s is not None)
-        return user_file.outline(sc.geometry, sc.axisymmetric, finest)
-    return silo.outline(sc.geometry, sc.family, sc.axisymmetric)
+    return family(case.scene.family).outline(case)
 
 
 TRIANGLE_AREA = math.sqrt(3) / 4     # area of an equilateral triangle of side 1
@@ -56,3 +51,7 @@ def build_mesh(case, comm, cache_dir: Optional[Path] = None) -> SceneMesh:
     # gmsh's version is part of the key: another gmsh meshes the same scene differently (4.8 and 4.13 differ)
     key = f"{case.scene_hash()}-gmsh{gmsh.__version__}"
     return build_scene_mesh(scene_outline(case), case.scene.mesh, cache, key, comm)
+
+
+for _module in pkgutil.iter_modules(__path__):      # and any other module's families after them
+    importlib.import_module(f"{__name__}.{_module.name}")

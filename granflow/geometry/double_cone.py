@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 
+from ..param import F
+from .family import TumblerFamily, register
 from .shapes import Outline
 
 
@@ -29,3 +31,52 @@ def outline(g, family: str) -> Outline:
     shape = Outline(family, vertices=vertices, edge_names=["wall"] * len(vertices))
     shape.fill_level = shape.level_for_fraction(g.fill_fraction)
     return shape
+
+
+class DoubleCone(TumblerFamily):
+    mesh_size = 0.006
+
+    def outline(self, case) -> Outline:
+        return outline(case.scene.geometry, self.name)
+
+    def check(self, case, fail, named_file) -> None:
+        super().check(case, fail, named_file)
+        g = case.scene.geometry
+        if g.opening >= g.cylinder_diameter:
+            fail("scene.geometry.opening", "must be smaller than scene.geometry.cylinder_diameter")
+
+
+class SymmetricDoubleCone(DoubleCone):
+    name = "sdc"
+    params = {
+        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
+        "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
+                             source="assumption (docs/scenes.md): gives ~1.86 L in 3D"),
+        "cone_half_angle": F(45.0, "deg", "half-angle of both cones", gt=0, lt=90,
+                             source="assumption (docs/scenes.md)"),
+        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
+                     source="assumption (docs/scenes.md)"),
+        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
+                           source="thesis table 3.2"),
+    }
+
+
+class AsymmetricDoubleCone(DoubleCone):
+    name = "adc"
+    params = {
+        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
+        "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
+                             source="assumption (docs/scenes.md)"),
+        "steep_cone_half_angle": F(20.0, "deg", "half-angle of the long, steep cone", gt=0, lt=90,
+                                   source="assumption (docs/scenes.md): mass-flow hopper angle of ch. 4"),
+        "short_cone_half_angle": F(45.0, "deg", "half-angle of the short cone", gt=0, lt=90,
+                                   source="assumption (docs/scenes.md)"),
+        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
+                     source="assumption (docs/scenes.md)"),
+        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
+                           source="thesis table 3.2"),
+    }
+
+
+register(SymmetricDoubleCone())
+register(AsymmetricDoubleCone())

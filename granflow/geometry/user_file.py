@@ -19,8 +19,10 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from .shapes import Outline, polygon_area
 from ..gmsh_api import session
+from ..param import F, S
+from .family import SceneFamily, register
+from .shapes import Outline, polygon_area
 
 # The boundary names a file may use, per equipment.
 ALLOWED = {"silo": ("wall", "outlet", "top", "axis"), "tumbler": ("wall",)}
@@ -218,3 +220,58 @@ def _check_shape(vertices, edge_names, equipment: str, axisymmetric: bool) -> No
 def _fmt(point) -> str:
     return f"({point[0]:.6g}, {point[1]:.6g})"
 
+
+
+class UserGeometry(SceneFamily):
+    """scene.family gmsh: the user's .geo file, a silo or a tumbler as its scene.geometry.equipment says."""
+    name = "gmsh"
+    params = {
+        "file": S(None, "a gmsh .geo file (path relative to the case file) of one planar surface in z = 0 (y up, "
+                  "against gravity); its physical curves name every boundary: wall, outlet, top, axis "
+                  "(docs/scenes.md)", required=True),
+        "equipment": S(None, "silo (discharges through its `outlet`; `top` open) or tumbler (closed by `wall` "
+                       "only, turning about the rotation centre)", choices=tuple(ALLOWED), required=True),
+        "fill_level": F(None, "m", "silos: initial fill height y in the file's coordinates (granular below)",
+                        optional=True),
+        "fill_fraction": F(None, "-", "tumblers: filled fraction of the section", gt=0, lt=1, optional=True),
+        "rotation_centre_x": F(0.0, "m", "tumblers: x of the rotation axis in the file's coordinates (the "
+                               "domain is shifted so that the axis is at the origin)"),
+        "rotation_centre_y": F(0.0, "m", "tumblers: y of the rotation axis in the file's coordinates"),
+    }
+
+    def outline(self, case) -> Outline:
+        sc = case.scene
+        m = sc.mesh
+        finest = min(s for s in (m.size, m.wall_size, m.outlet_size, m.surface_size) if s is not None)
+        return outline(sc.geometry, sc.axisymmetric, finest)
+
+    def check(self, case, fail, named_file) -> None:
+        """The file is there and describes a domain granflow can mesh (read with gmsh, not meshed), with the
+        keys its equipment needs; the file's path is made absolute (the case is a draft still)."""
+        super().check(case, fail, named_file)
+        sc, g = case.scene, case.scene.geometry
+        path = named_file("scene.geometry.file", g.file)
+        if path.suffix != ".geo":
+            fail("scene.geometry.file", f"{g.file!r}: a gmsh .geo file is needed (its physical curves name the "
+                 "boundaries); a .msh cannot take the case's element sizes")
+        g["file"] = str(path.resolve())
+        if sc.mesh.size is None:
+            fail("scene.mesh.size", "required for a user geometry (family gmsh): the element size in the bulk, a "
+                 "number > 0 (m)")
+        needed = "fill_fraction" if g.equipment == "tumbler" else "fill_level"
+        if g[needed] is None:
+            fail(f"scene.geometry.{needed}", f"required for a {g.equipment} (a number"
+                 + (" in (0, 1))" if needed == "fill_fraction" else ", m)"))
+        try:
+            shape = self.outline(case)
+        except FileGeometryError as exc:
+            fail("scene.geometry.file", f"{path.name}: {exc}")
+        if g.equipment == "silo":
+            _, y_lo, _, y_hi = shape.bounds()
+            outlet_y = shape.named_edges("outlet")[0][0][1]
+            if not y_lo < g.fill_level < y_hi or g.fill_level <= outlet_y:
+                fail("scene.geometry.fill_level", f"must lie above the outlet (y = {outlet_y:g} m) and below the "
+                     f"top of the domain (y = {y_hi:g} m)")
+
+
+register(UserGeometry())

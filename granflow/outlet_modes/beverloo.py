@@ -26,10 +26,9 @@ def beverloo_rate(case, outline) -> float:
 def check_orifice(case, outline, fail, why: str) -> None:
     """Beverloo's law needs an orifice wider than its empty annulus k d; why: what the mode uses it for."""
     op = case.operation
-    outline = case.outline()
     if flowing_width(case, outline) <= 0:
         width, annulus = outline.outlet()[1], op.beverloo_k * case.material.diameter
-        key = "scene.geometry.outlet_width" if case.scene.family != "gmsh" else "operation.outlet_mode"
+        key = "scene.geometry.outlet_width" if "outlet_width" in case.scene.geometry else "operation.outlet_mode"
         fail(key, f"the outlet, {width:g} m wide, is no wider than Beverloo's empty annulus k d = "
              f"{op.beverloo_k:g} x {case.material.diameter:g} m = {annulus:g} m (operation.beverloo_k, "
              f"material.diameter), so by Beverloo's law it does not flow ({why}): widen the outlet, or impose a "
