@@ -583,10 +583,53 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
         mine = [k for k in keys if given is None or k in given]
         return ", ".join(mine or keys)
 
-    sc, mat, ph = case.scene, case.material, case.physics
-    name = case.name
+    sc, name = case.scene, case.name
     if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
         fail("name", f"{name!r}: the run folder's name (runs/<name>/), a plain file name without '/'")
+    _check_petsc_options(case, fail)
+    geometry_family(sc.family).check(case, fail, lambda key, name: named_file(source, key, name))
+    if case.is_silo:
+        outlet_modes.of(case).check(case, scene_outline(case), fail)
+    _check_stages(case, fail)
+    _check_material_and_physics(case, fail)
+    t = case.time
+    if not t.dt_min <= t.dt_max:
+        fail(blame("time.dt_min", "time.dt_max"), f"time.dt_min ({t.dt_min:g} s) must not exceed time.dt_max "
+             f"({t.dt_max:g} s)")
+    if not t.dt_min <= t.dt_initial <= t.dt_max:
+        low = t.dt_initial < t.dt_min
+        fail(blame("time.dt_initial", "time.dt_min" if low else "time.dt_max"),
+             f"must satisfy time.dt_min ({t.dt_min:g} s) <= time.dt_initial ({t.dt_initial:g} s) <= time.dt_max "
+             f"({t.dt_max:g} s)")
+    _check_output(case, source, fail)
+
+
+def _check_output(case: CaseDraft, source: str, fail) -> None:
+    """output: the interval against the smallest step, the fields the blocks can make, the measured data file."""
+    t, ph = case.time, case.physics
+    if case.output.interval < t.dt_min:
+        fail("output.interval", f"must be at least time.dt_min ({t.dt_min:g} s): a step is never longer than the "
+             "output interval")
+    needs_segregation = {"omega", "fines", "mean_diameter"} & set(case.output.fields)
+    if needs_segregation and not ph.segregation:
+        fail("output.fields", f"{sorted(needs_segregation)} need physics.segregation: true")
+    if "u_lab" in case.output.fields and not case.is_tumbler:
+        fail("output.fields", "'u_lab' is the tumbler lab-frame velocity; silos have none")
+    if not ph.interface and "phi" in case.output.fields:
+        fail("output.fields", "'phi' needs physics.interface: true")
+    if case.output.data is not None:
+        data = named_file(source, "output.data", case.output.data)
+        columns = (("fraction_discharged", "normalized_fines_fraction") if case.is_silo
+                   else ("fraction", "depth", "u_parallel"))
+        try:
+            read_columns(data, columns)
+        except (KeyError, ValueError) as exc:
+            fail("output.data", str(exc).strip("'\""))
+        case.output["data"] = str(data)
+
+
+def _check_petsc_options(case: CaseDraft, fail) -> None:
+    """solver.petsc_options: each names an object granflow builds, and PETSc accepts its value."""
     for key in case.solver.petsc_options:
         # PETSc ignores an option no object reads, silently: at least the object it is for must be named
         if not str(key).startswith(schema.PETSC_OPTION_PREFIXES) or str(key).startswith("-"):
@@ -598,10 +641,12 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
         for key, message in rejected(case.solver.petsc_options).items():
             fail(f"solver.petsc_options.{key}", f"PETSc rejects the value {case.solver.petsc_options[key]!r}: "
                  f"{message}")
-    geometry_family(sc.family).check(case, fail, lambda key, name: named_file(source, key, name))
-    if case.is_silo:
-        outlet_modes.of(case).check(case, scene_outline(case), fail)
-    _check_stages(case, fail)
+
+
+def _check_material_and_physics(case: CaseDraft, fail) -> None:
+    """The grains, the blocks and the law: two sizes for segregation, the blocks each block needs, the
+    rheology law's own checks (rheology_laws/), side walls and planar depths, a silo's free surface."""
+    sc, mat, ph = case.scene, case.material, case.physics
     if mat.fine_diameter is not None and mat.coarse_diameter is not None \
             and mat.fine_diameter >= mat.coarse_diameter:
         fail("material.fine_diameter", f"d_f = {mat.fine_diameter:g} m must be smaller than "
@@ -643,35 +688,6 @@ def _cross_checks(case: CaseDraft, source: str, given: Optional[set] = None) -> 
              "masses are per (the outlet log and balances are real masses); or scene.axisymmetric: true")
     if case.is_silo and not ph.interface:
         fail("physics.interface", "a discharging silo has a moving free surface: must be true")
-
-    t = case.time
-    if not t.dt_min <= t.dt_max:
-        fail(blame("time.dt_min", "time.dt_max"), f"time.dt_min ({t.dt_min:g} s) must not exceed time.dt_max "
-             f"({t.dt_max:g} s)")
-    if not t.dt_min <= t.dt_initial <= t.dt_max:
-        low = t.dt_initial < t.dt_min
-        fail(blame("time.dt_initial", "time.dt_min" if low else "time.dt_max"),
-             f"must satisfy time.dt_min ({t.dt_min:g} s) <= time.dt_initial ({t.dt_initial:g} s) <= time.dt_max "
-             f"({t.dt_max:g} s)")
-    if case.output.interval < t.dt_min:
-        fail("output.interval", f"must be at least time.dt_min ({t.dt_min:g} s): a step is never longer than the "
-             "output interval")
-    needs_segregation = {"omega", "fines", "mean_diameter"} & set(case.output.fields)
-    if needs_segregation and not ph.segregation:
-        fail("output.fields", f"{sorted(needs_segregation)} need physics.segregation: true")
-    if "u_lab" in case.output.fields and not case.is_tumbler:
-        fail("output.fields", "'u_lab' is the tumbler lab-frame velocity; silos have none")
-    if not ph.interface and "phi" in case.output.fields:
-        fail("output.fields", "'phi' needs physics.interface: true")
-    if case.output.data is not None:
-        data = named_file(source, "output.data", case.output.data)
-        columns = (("fraction_discharged", "normalized_fines_fraction") if case.is_silo
-                   else ("fraction", "depth", "u_parallel"))
-        try:
-            read_columns(data, columns)
-        except (KeyError, ValueError) as exc:
-            fail("output.data", str(exc).strip("'\""))
-        case.output["data"] = str(data)
 
 
 def named_file(source: str, key: str, name: str) -> Path:
