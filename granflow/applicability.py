@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from typing import List
 
+from .geometry import scene_outline
+
 # upper bounds of Fr for each motion (Mellmann 2001 table 1; thesis 3.1: rolling 1e-4 < Fr < 1e-2, the
 # S-shaped cascading surface above 1e-2; the thesis's drums ran 9e-4 to 9e-2)
 MOTIONS = ((1e-4, "slumping"), (1e-2, "rolling"), (1e-1, "cascading"), (1.0, "cataracting"),
@@ -31,7 +33,6 @@ WHY = {"at rest": "the bed only settles, with no transverse motion to predict",
 
 def froude_number(case) -> float:
     """Fr = Omega^2 R / g of a tumbler: the centrifugal acceleration at its wall over gravity."""
-    from .geometry import scene_outline
     radius = scene_outline(case).farthest_from_origin()
     return case.operation.rotation_speed ** 2 * radius / case.physics.gravity
 
@@ -45,7 +46,6 @@ def tumbler_motion(froude: float) -> str:
 
 def case_warnings(case) -> List[str]:
     """What the case asks of the model outside its range, one sentence each naming the key."""
-    from .geometry import scene_outline
     out = []
     if case.is_tumbler:
         fr = froude_number(case)

@@ -16,7 +16,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .case import CaseError, check_mesh_size, load_case  # noqa: E402
 from .output import json_text  # noqa: E402
-from .output.disk import WriteError  # noqa: E402
+from .disk import WriteError  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -26,8 +26,9 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from .case import CaseError, check_mesh_size, load_case
+from .geometry import build_mesh
 from .output import json_text
-from .output.disk import replace_text, writing
+from .disk import replace_text, writing
 
 FAILED_SCORE = 10.0          # NRMSE given to a failed or non-overlapping trial (a real curve scores < 1)
 # what makes a fit the same fit (a rerun into its folder continues it; other inputs are refused)
@@ -164,9 +165,8 @@ class Fit:
         selector = law_selector(key)
         if selector is None:
             return
-        from mpi4py import MPI
+        from mpi4py import MPI      # MPI: loaded by a fit that builds a model
 
-        from .geometry import build_mesh
         scene = build_mesh(case, MPI.COMM_WORLD)
         if key in keys_read(case, scene):
             return

@@ -19,7 +19,7 @@ from . import fenicsx, frames
 from .applicability import case_warnings
 from .geometry import build_mesh
 from .output import checkpoint
-from .output.disk import WriteError, append_text, replace_text
+from .disk import WriteError, append_text, replace_text
 from .output.fields import FieldWriter
 from .output.run_folder import clear_previous_outputs
 from .discharge import Discharge

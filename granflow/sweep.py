@@ -25,10 +25,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .case import CaseError, load_case
-from .geometry import check_mesh_size
+from .case import CaseError, check_mesh_size, load_case
 from .output import json_text
-from .output.disk import replace_text, writing
+from .disk import replace_text, writing
 from .output.table import write_rows
 
 

@@ -31,4 +31,4 @@ def local_fluidity(mu, p_plus, diameter, particle_density, rh, const):
 def viscosity(g, p_plus, fluidity_floor, eta_max):
     """eta_g = 1/(1/eta_max + g+/p+): p/g where the material flows (gamma_dot = mu g), eta_max where g -> 0.
     g+ is the smooth positive part of g over `fluidity_floor` (g >= 0 in the exact problem)."""
-    return 1.0 / (1.0 / eta_max + positive_part(g, fluidity_floor) / p_plus)
+    return 1.0 / (1.0 / eta_max + positive_part(g, fluidity_floor) / p_plus)              # (F1a)

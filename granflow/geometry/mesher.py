@@ -15,7 +15,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from ..gmsh_api import module, session
-from ..output.disk import replace_text
+from ..disk import replace_text
 from .shapes import BOUNDARY_IDS, DOMAIN_ID, Outline
 from .user_file import open_in_gmsh
 

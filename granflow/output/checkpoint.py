@@ -13,7 +13,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from .disk import WriteError, writing
+from ..disk import WriteError, writing
 
 
 class CheckpointError(Exception):

@@ -13,7 +13,7 @@ from dolfinx import fem
 from dolfinx.io import XDMFFile
 
 from .. import fenicsx
-from .disk import quiet_hdf5, writing
+from ..disk import quiet_hdf5, writing
 
 class FieldWriter:
     """The file is closed between outputs (opened to append for each): a run killed at any moment, even by

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Dict, Optional
 
-from .disk import WriteError, replace_text
+from ..disk import WriteError, replace_text
 from .json_text import dumps
 from .table import RowLog
 

@@ -17,7 +17,7 @@ import re
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from .disk import replace_text, writing
+from ..disk import replace_text, writing
 
 # The unit of every column a run, its reports and a sweep write ("-": a number without dimension; None:
 # text). Volumes and areas of a planar scene are per metre of its depth (1 m for a tumbler).

@@ -19,8 +19,9 @@ from typing import Dict, Optional
 import numpy as np
 
 from .. import rheology_laws
+from ..geometry import scene_outline
 from ..output import json_text
-from ..output.disk import replace_text
+from ..disk import replace_text
 from .fields import FieldSeries, cell_areas, cell_mean, level_segments
 
 FLANK_WINDOW = (0.2, 0.8)       # of the way from the feed's edge to the wall: the flank's straight part
@@ -91,7 +92,6 @@ def heap_report(run_dir: Path, case) -> Optional[Dict[str, object]]:
     times = np.array(series.times)
     i = int(np.argmin(np.abs(times - opens))) if opens is not None and opens <= times[-1] else len(times) - 1
     values = series.at(i)
-    from ..geometry import scene_outline
     outline = scene_outline(case)
     op = case.operation
     centre = 0.0 if outline.axisymmetric else op.fill_centre

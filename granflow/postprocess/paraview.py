@@ -21,7 +21,7 @@ from xml.sax.saxutils import quoteattr
 import h5py
 import numpy as np
 
-from ..output.disk import replace_bytes, replace_text
+from ..disk import replace_bytes, replace_text
 from .fields import FUNCTIONS, GEOMETRY, TOPOLOGY, FieldSeries, function_dataset
 from .tumbler import to_lab
 

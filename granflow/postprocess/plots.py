@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..output.disk import writing
+from ..disk import writing
 
 
 def pyplot():

@@ -12,7 +12,7 @@ import numpy as np
 from .. import frames
 from ..case import load_case
 from ..output import json_text
-from ..output.disk import replace_text
+from ..disk import replace_text
 from ..output.table import write_rows
 from .fields import FieldSeries
 from ..measured import read_columns

@@ -38,7 +38,7 @@ class NonlocalFluidity(RheologyLaw):
                  "slope b = (mu_2 - mu_s)/I_0 must be positive")
 
     def viscosity(self, mix):
-        eta = fluidity.viscosity(mix.ctx.fields.fluidity.now, mix.p_plus, mix.shear_floor, mix.eta_max)  # (F1)
+        eta = fluidity.viscosity(mix.ctx.fields.fluidity.now, mix.p_plus, mix.shear_floor, mix.eta_max)  # (F1a)
         return mix.eta_min + mix.damped_derivative(eta)
 
 

@@ -17,7 +17,7 @@ import re
 from pathlib import Path
 from typing import List, Optional, Union
 
-from ..native import loaded_libraries
+from .native import loaded_libraries
 
 
 class WriteError(OSError):
