@@ -54,19 +54,26 @@ def test_each_law_gets_its_viscosity_bounds(law, eta_min, eta_max):
 
 
 @pytest.mark.parametrize("element", ["taylor_hood", "equal_order"])
-def test_imposed_outlet_velocity_carries_the_rate_on_the_mesh(element):
-    """The interpolant of the profile on the outlet's velocity nodes carries Q itself (the model rescales
-    it by its own flux: on P1 nodes, 4 cells across the half-width, the bare interpolant fell 8 % short)."""
+@pytest.mark.parametrize("axisymmetric", [True, False])
+def test_imposed_outlet_velocity_carries_the_rate_on_the_mesh(element, axisymmetric):
+    """The imposed outlet velocity, fully open, carries the body's volume rate Q: its flux is integrated here
+    with the body's own measure typed in (2 pi r ds for a body of revolution, planar_depth ds for a slot),
+    not with the weight the model scaled the profile by, so a lost 2 pi or depth factor fails. Exact to
+    round-off: the model scales the interpolant by its own flux."""
     import ufl
     from dolfinx import fem
     from mpi4py import MPI
     from granflow.geometry import build_mesh
     from granflow.physics.model import Model
-    case = load_case(CASES / "silo_funnel.yaml", [f"solver.flow_element={element}"])
+    sets = [f"solver.flow_element={element}"]
+    if not axisymmetric:
+        sets += ["scene.axisymmetric=false", "operation.planar_depth=0.05"]
+    case = load_case(CASES / "silo_funnel.yaml", sets)
     model = Model(case, build_mesh(case, MPI.COMM_WORLD, None))
     model.set_time(case.operation.outlet_ramp + 1.0)          # fully open
-    n = ufl.FacetNormal(model.mesh)
+    x = ufl.SpatialCoordinate(model.mesh)
+    measure = 2 * math.pi * x[0] if axisymmetric else 0.05     # m of the body per m of the section's outline
     u = model.ctx.outlet_velocity
     flux = MPI.COMM_WORLD.allreduce(fem.assemble_scalar(fem.form(
-        ufl.dot(u, n) * model.ctx.ops.volume_weight * model.ctx.ds("outlet"))), op=MPI.SUM)
+        ufl.dot(u, ufl.FacetNormal(model.mesh)) * measure * model.ctx.ds("outlet"))), op=MPI.SUM)
     assert flux == pytest.approx(case.operation.outlet_rate, rel=1e-12)
