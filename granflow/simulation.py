@@ -56,6 +56,7 @@ class Run:
         resume_hint: an interrupted run says on stderr how to continue it (a fit's trials leave that to the fit,
         whose own command continues it; run.log has the line either way)."""
         self.case, self.comm, self.quiet, self.resume_hint = case, comm, quiet, resume_hint
+        self.extra_monitors: List[Monitor] = []     # a caller's, after the run's own (a verification's measure)
         if model is None and not quiet and comm.rank == 0:     # the silence of a new case's first seconds, named
             print(f"granflow run {case.name}: building the mesh and compiling the forms (a new form is compiled "
                   "once, then cached)", flush=True)
@@ -192,7 +193,7 @@ class Run:
     def _monitors(self, stepper: TimeStepper, state, steplog: StepLog, writer: FieldWriter) -> List[Monitor]:
         """The run's monitors in the order they act on a step (monitors.py): the statistics, the PETSc
         options' check, a silo's feed and discharge, the signals, the ETA, steps.csv, the fields, the periodic
-        checkpoint, the progress line."""
+        checkpoint, the progress line; then the caller's (extra_monitors)."""
         case, m, comm, measures = self.case, self.model, self.comm, self.measures
         silo = case.is_silo and "phi" in m.index
         kept = comm.bcast(steplog.kept if comm.rank == 0 else None, root=0) if state is not None else []
@@ -209,7 +210,7 @@ class Run:
         if not self.quiet and comm.rank == 0:
             monitors.append(Progress(case.time.end_time, m.schedule.names not in (["discharge"], ["rotation"]),
                                      sys.stdout.isatty() and not fenicsx.under_launcher()))
-        return monitors
+        return monitors + self.extra_monitors
 
     def _loop(self, stepper: TimeStepper, monitors: List[Monitor], signals: StopSignal):
         """Step to the end time or a monitor's stop: (status, stop_reason, message, the WriteError that ended

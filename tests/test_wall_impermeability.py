@@ -1,7 +1,8 @@
-"""The silo's wall holds air as well as grains (M2n, u.n = 0 by Nitsche): over the coarse funnel silo's first
-second, the volume flux through the wall, int |u.n| dA, stays below 1 % of the outlet's discharge. The
-bound was set before measuring. A penalty on the mixture's viscosity (solver.nitsche_viscosity: mixture) is
-as weak as the air's viscosity where air touches the wall, and leaked 1.9 % of the discharge there."""
+"""The silo's wall holds air as well as grains (M2n, u.n = 0 by Nitsche): on every step of the coarse funnel
+silo's first second, the volume flux through the wall, int |u.n| dA, stays below 0.2 % of the outlet's
+discharge rate Q. A penalty on the mixture's viscosity (solver.nitsche_viscosity: mixture) is
+as weak as the air's viscosity where air touches the wall and leaks about 2 % there: the test runs it too
+and requires it to exceed the bound, so the bound separates the two."""
 from pathlib import Path
 
 import ufl
@@ -9,29 +10,44 @@ from dolfinx import fem
 from mpi4py import MPI
 
 from granflow.case import load_case
+from granflow.monitors import Monitor
 from granflow.simulation import Run
 
 ROOT = Path(__file__).resolve().parents[1]
 COARSE = ["time.end_time=1.0", "scene.mesh.size=0.008", "scene.mesh.outlet_size=0.003", "output.interval=0.5"]
+BOUND = 2e-3     # the granular penalty's worst step measured 5.4e-4 Q: a margin of 3.7x
 
 
-def wall_leak(model):
-    """int |u.n| dA over the wall (2 pi r weight when axisymmetric, as Model.outlet_flux's), over ranks."""
-    ctx = model.ctx
-    un = ufl.dot(ctx.fields.u.now, ufl.FacetNormal(model.mesh))
-    form = fem.form(abs(un) * ctx.ops.volume_weight * ctx.ds("wall"))
-    return MPI.COMM_WORLD.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+class WallLeak(Monitor):
+    """After every step: int |u.n| dA over the wall (the body's 2 pi r dA) over the discharge rate Q."""
+
+    def __init__(self, model, rate):
+        self.rate, self.ratios = rate, []
+        un = ufl.dot(model.ctx.fields.u.now, ufl.FacetNormal(model.mesh))
+        self.form = fem.form(abs(un) * model.ctx.ops.volume_weight * model.ctx.ds("wall"))
+
+    def after_step(self, record) -> None:
+        self.ratios.append(MPI.COMM_WORLD.allreduce(fem.assemble_scalar(self.form), op=MPI.SUM) / self.rate)
+
+
+def leaks(tmp_path, penalty):
+    case = load_case(ROOT / "cases" / "silo_funnel.yaml", COARSE + [f"solver.nitsche_viscosity={penalty}"])
+    run = Run(case, tmp_path / penalty, quiet=True)
+    monitor = WallLeak(run.model, case.operation.outlet_rate)
+    run.extra_monitors.append(monitor)
+    assert run.execute() == 0
+    print(f"{penalty}: {len(monitor.ratios)} steps, worst wall leak {max(monitor.ratios):.2e} Q")
+    return monitor.ratios
 
 
 def test_the_wall_does_not_leak_where_air_touches_it(tmp_path):
-    case = load_case(ROOT / "cases" / "silo_funnel.yaml", COARSE)
-    run = Run(case, tmp_path / "silo", quiet=True)
-    assert run.execute() == 0
-    leak = wall_leak(run.model)
-    discharge = run.model.outlet_flux(1.0)
-    print(f"wall |u.n| flux {leak:.3e}, outlet flux {discharge:.3e}: {leak / discharge:.2e} of the discharge")
-    assert discharge > 0
-    assert leak < 0.01 * discharge
+    ratios = leaks(tmp_path, "granular")
+    assert len(ratios) >= 10
+    assert max(ratios) < BOUND
+
+
+def test_the_mixture_penalty_leaks_above_the_bound(tmp_path):
+    assert max(leaks(tmp_path, "mixture")) > BOUND
 
 
 def test_the_penalty_viscosity_is_the_laws_unless_the_case_states_it():
