@@ -140,10 +140,42 @@ def test_error_controlled_steps_agree_on_two_ranks(tmp_path):
         assert relative_difference(serial[name], parallel[name]) <= 1e-8, name
 
 
+def lab_frame_line(run_dir, omega):
+    """At every output, read here from the XDMF's HDF5 files without the report's code: the dynamic angle
+    (from the vertical, of the line from the axis to the centroid of the bed, the cells whose mean phi
+    exceeds 1/2: the DEM's measure) and
+    the net volume flux across that line, int phi u_lab.t ds from the axis to the wall, over the upward flux
+    of rigid rotation below the surface, omega (R^2 - c^2)/2 (c: the surface's distance from the axis)."""
+    import matplotlib.tri as mtri
+    R = load_case(run_dir / "case.yaml").scene.geometry.diameter / 2
+    with h5py.File(run_dir / "fields.h5", "r") as h5, h5py.File(run_dir / "fields_lab.h5", "r") as lab:
+        cells = h5["Mesh/mesh/topology"][:]
+        keys = sorted(h5["Function/phi"].keys(), key=lambda k: float(k.replace("_", ".")))
+        for i, key in enumerate(keys):
+            x, u = lab[f"geometry/{i}"][:, :2], lab[f"u_lab/{i}"][:, :2]
+            phi = h5[f"Function/phi/{key}"][:, 0]
+            a = x[cells]
+            area = 0.5 * np.abs(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]))
+            weight = area * (phi[cells].mean(axis=1) > 0.5)
+            e = weight @ a.mean(axis=1) / weight.sum()
+            e /= np.linalg.norm(e)
+            s = np.linspace(0.0, 0.999 * R, 4001)
+            tri = mtri.Triangulation(x[:, 0], x[:, 1], cells)
+            at = [mtri.LinearTriInterpolator(tri, f)(s * e[0], s * e[1]).filled(np.nan)
+                  for f in (u[:, 0], u[:, 1], phi)]
+            ut, ph = at[1] * e[0] - at[0] * e[1], at[2]         # the component across the line, down-slope > 0
+            c = s[np.argmax(ph > 0.5)]
+            yield (float(key.replace("_", ".")), math.degrees(math.atan2(abs(e[0]), -e[1])),
+                   np.trapz(np.nan_to_num(ph * ut), s) / (omega * (R ** 2 - c ** 2) / 2))
+
+
 def test_drum_yields_and_flows_down_slope(tmp_path):
-    """Coarse drum at 0.3 rad/s, 5.5 s: the bed is lifted to ~44 degrees, yields in a first avalanche at
-    ~4 s and then rolls. In the lab frame the surface velocity points down-slope at 0.2, 0.5 and 0.8 L,
-    the surface angle lies between 15 and 45 degrees and the zero-velocity line lies inside the bed."""
+    """Coarse drum at 0.3 rad/s, 5.5 s: the bed is lifted, yields in a first avalanche near 4 s and then
+    flows. Checked from the fields by the test's own reading (lab_frame_line): the angle rises while the bed
+    is lifted and falls by more than 10 degrees in the avalanche; the report's dynamic angle is that angle
+    (to 0.01 degree); in the lab frame the
+    surface velocity then points down-slope at 0.2, 0.5 and 0.8 L with its zero inside the bed. The
+    report's mid-chord depth and its averages are tumbler.csv's."""
     from granflow.postprocess.fields import FieldSeries
     from granflow.postprocess.tumbler import surface_measures
 
@@ -152,14 +184,20 @@ def test_drum_yields_and_flows_down_slope(tmp_path):
              "--set", "scene.mesh.size=0.01", "--set", "scene.mesh.surface_size=null",
              "--set", "physics.rheology.theta_initial=1.2", "--set", "output.interval=0.5"], cwd=tmp_path)
     summary = json.loads((out / "summary.json").read_text())
-    print((out / "run.log").read_text())
     assert summary["status"] == "completed"
     assert summary["newton_iterations_per_step"]["mean"] <= 4
+    line = list(lab_frame_line(out, 0.3))
+    angles = [angle for _, angle, _ in line]
+    peak = int(np.argmax(angles))
+    print([(round(t, 2), round(a, 2), round(f, 3)) for t, a, f in line])
+    assert all(b > a for a, b in zip(angles[1:peak], angles[2:peak + 1]))      # lifted
+    assert 3.0 < line[peak][0] < 5.0 and angles[peak] - min(angles[peak:]) > 10.0   # the first avalanche
+    rows = read_rows(out / "tumbler.csv")
+    for (t, angle, _), row in zip(line, rows):
+        assert float(row["t"]) == pytest.approx(t, abs=1e-9)
+        assert float(row["dynamic_angle"]) == pytest.approx(angle, abs=0.01), t
     series = FieldSeries(out)
     m = surface_measures(series.x, series.cells, series.at(len(series.times) - 1), series.times[-1], 0.3)
-    print({k: v for k, v in m.items() if k != "profiles"},
-          [(p["fraction"], p["surface_velocity"], p["active_depth"], p["bed_depth"]) for p in m["profiles"]])
-    assert 15.0 < m["angle_deg"] < 45.0
     for prof in m["profiles"]:
         assert prof["surface_velocity"] > 0, prof["fraction"]                 # down-slope
         assert prof["active_depth"] is not None and 0 < prof["active_depth"] < prof["bed_depth"]
@@ -168,7 +206,6 @@ def test_drum_yields_and_flows_down_slope(tmp_path):
     assert 0 < report["active_fraction"] < 1 and report["mixing_potential"] > 0
     # the report's mid-chord depth: its last output's is the one measured above from the fields, and its
     # average is the mean over the window (the last two revolutions, here the whole run) of tumbler.csv
-    rows = read_rows(out / "tumbler.csv")
     d = load_case(out / "case.yaml").material.diameter
     mid = next(p for p in m["profiles"] if p["fraction"] == 0.5)
     assert float(rows[-1]["h_0.5L"]) == pytest.approx(mid["active_depth"], rel=1e-9)
@@ -176,6 +213,26 @@ def test_drum_yields_and_flows_down_slope(tmp_path):
     assert report["h_over_d_0.5L"] == pytest.approx(sum(defined) / len(defined), rel=1e-9)
     assert float(rows[-1]["h_over_d_0.5L"]) == pytest.approx(mid["active_depth"] / d, rel=1e-9)
     assert (out / "profiles.csv").is_file() and (out / "plots" / "tumbler.png").is_file()
+
+
+@pytest.mark.slow
+def test_the_rolling_drum_carries_back_what_the_wall_lifts(tmp_path):
+    """The same drum to 12 s, rolling after its first avalanche: over t >= 8.5 s (four slump periods after
+    it) the flowing layer returns the volume the rigidly turning bed lifts across the centroid line, the
+    time-averaged net flux below 0.1 of the rigid flux (steady rolling: 0; the slumps swing it by +-0.17);
+    its angle stands between the friction angle atan(mu) (Coulomb: a surface that flows is not below it)
+    and the angle at which the bed first yielded."""
+    out = tmp_path / "drum"
+    run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet", "--set", "time.end_time=12",
+             "--set", "scene.mesh.size=0.01", "--set", "scene.mesh.surface_size=null",
+             "--set", "physics.rheology.theta_initial=1.2", "--set", "output.interval=0.5"], cwd=tmp_path)
+    line = list(lab_frame_line(out, 0.3))
+    rolling = [(angle, flux) for t, angle, flux in line if t >= 8.5]
+    print([(round(t, 2), round(a, 2), round(f, 3)) for t, a, f in line])
+    assert len(rolling) >= 7
+    assert abs(np.mean([flux for _, flux in rolling])) < 0.1
+    mu = load_case(out / "case.yaml").material.friction
+    assert math.degrees(math.atan(mu)) < np.mean([angle for angle, _ in rolling]) < max(a for _, a, _ in line)
 
 
 def test_tumbler_report_compares_a_profile_data_file(tmp_path):
