@@ -106,6 +106,38 @@ class StepStatistics(Monitor):
         return out
 
 
+class Conservation(Monitor):
+    """The conserved volumes (per depth: the 2D integrals): the granular and the fines volume at the start
+    and at the end, with their relative drift; once a silo's outlet has opened, the granular volume's
+    balance counts what left and is the discharge's (discharge.py), so only the two volumes are given."""
+
+    def __init__(self, measures, state, discharge=None):
+        self.measures, self.discharge = measures, discharge
+        self.fines = "fines" in measures.model.index
+        if state is not None:
+            self.volume0, self.fines0 = state["volume0"], state.get("fines0")
+        else:
+            self.volume0 = measures.granular_volume()
+            self.fines0 = measures.fines_volume() if self.fines else None
+
+    def after_step(self, record: StepRecord) -> None:
+        pass
+
+    def state(self):
+        return {"volume0": self.volume0, "fines0": self.fines0}
+
+    def summary(self):
+        volume = self.measures.granular_volume()
+        out = {"granular_volume": {"initial": self.volume0, "final": volume}}
+        if self.discharge is None or not self.discharge.started:
+            out["granular_volume"]["relative_error"] = (volume - self.volume0) / self.volume0
+        if self.fines and self.fines0:
+            fines = self.measures.fines_volume()
+            out["fines_volume"] = {"initial": self.fines0, "final": fines,
+                                   "relative_error": (fines - self.fines0) / self.fines0}
+        return out
+
+
 class StepRow(Monitor):
     """steps.csv: one row per accepted step."""
 

@@ -6,7 +6,6 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 """
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time as wallclock
@@ -29,8 +28,8 @@ from .physics.model import Model
 from .physics.segregation import omega_expression
 from .solver import NonlinearSolver
 from .measures import StateMeasures
-from .monitors import (Checkpoints, Eta, FieldOutput, Monitor, Progress, StepRecord, StepRow, StepStatistics,
-                       StopSignal, UnreadOptions)
+from .monitors import (Checkpoints, Conservation, Eta, FieldOutput, Monitor, Progress, StepRecord, StepRow,
+                       StepStatistics, StopSignal, UnreadOptions)
 from .stepper import TimeStepper
 from .timestepping import StepController, StepFailure, finished
 
@@ -78,7 +77,6 @@ class Run:
         self.prepared = model is not None      # a prebuilt model arrives with its initial state set
         self.counted_before: Dict[str, int] = {}     # the linear solves' counts of the run before a resume
         self.cost_before = {"wall_time": 0.0, "cpu_time": 0.0}   # the parts before a resume, to their checkpoint
-        self.volume0 = math.nan                      # the granular volume at the start (per depth)
 
     # -- helpers ------------------------------------------------------------------------------------
     def log(self, text: str, end: str = "\n", error: bool = False) -> None:
@@ -170,7 +168,6 @@ class Run:
         self.comm.Barrier()
         if not self.prepared:
             m.initial_state()
-        self.volume0 = self.measures.granular_volume()
         return warnings
 
     def _restore(self, stepper: TimeStepper, resume: bool) -> Optional[Dict[str, object]]:
@@ -179,7 +176,6 @@ class Run:
         state = checkpoint.read(self.run_dir, self.comm, m.w_n, m.w_nm1) if resume else None
         if state is not None:
             stepper.restore(state)
-            self.volume0 = state["volume0"]
             self.counted_before = state.get("linear_counts", {})
             self.cost_before = state.get("cost", self.cost_before)
             m.w_n.x.scatter_forward()
@@ -192,7 +188,7 @@ class Run:
 
     def _monitors(self, stepper: TimeStepper, state, steplog: StepLog, writer: FieldWriter) -> List[Monitor]:
         """The run's monitors in the order they act on a step (monitors.py): the statistics, the PETSc
-        options' check, a silo's feed and discharge, the signals, the ETA, steps.csv, the fields, the periodic
+        options' check, a silo's feed and discharge, the conserved volumes, the signals, the ETA, steps.csv, the fields, the periodic
         checkpoint, the progress line; then the caller's (extra_monitors)."""
         case, m, comm, measures = self.case, self.model, self.comm, self.measures
         silo = case.is_silo and "phi" in m.index
@@ -203,6 +199,7 @@ class Run:
             monitors.append(Feed(case, m, measures, self.run_dir, comm.rank, state, stepper.t))
         discharge = Discharge(case, m, measures, self.run_dir, comm.rank, state, stepper.t) if silo else None
         monitors += [discharge] if discharge is not None else []
+        monitors.append(Conservation(measures, state, discharge))
         monitors += [StopSignal(comm), Eta(case.time.end_time, discharge), StepRow(steplog, measures),
                      FieldOutput(writer, case.output.interval, state),
                      Checkpoints(lambda: self._save_checkpoint(stepper, monitors), case.output.checkpoint_steps,
@@ -260,7 +257,7 @@ class Run:
 
     def _save_checkpoint(self, stepper: TimeStepper, monitors: List[Monitor]) -> None:
         m = self.model
-        parts = [stepper.state(), {"volume0": self.volume0, "linear_counts": self.linear_counts(), "cost": self.cost()}]
+        parts = [stepper.state(), {"linear_counts": self.linear_counts(), "cost": self.cost()}]
         parts += [monitor.state() for monitor in monitors]
         checkpoint.write(self.run_dir, self.comm, m.w_n, m.w_nm1, {k: v for p in parts for k, v in p.items()})
 
@@ -268,8 +265,6 @@ class Run:
                  warnings) -> Dict[str, object]:
         """summary.json: the run's outcome and cost, then each monitor's part (monitors.py)."""
         case, m = self.case, self.model
-        volume, volume0 = self.measures.granular_volume(), self.volume0
-        discharging = any(isinstance(monitor, Discharge) and monitor.started for monitor in monitors)
         summary = {
             "status": status, "message": message, "stop_reason": stop_reason, "case": case.name, "time": stepper.t,
             "end_time": case.time.end_time, **self.cost(), "machine": machine(self.load0),
@@ -277,10 +272,6 @@ class Run:
             "steps": stepper.step, "rejected_steps": stepper.rejected_total,
             "rejected_attempts": stepper.rejections,         # by kind: attempts and the Newton iterations they took
             "newton_iterations_total": stepper.newton_total, **self.linear_counts(),
-            # closed scenes: the drift of the conserved granular volume; a silo's balance (the discharge's part)
-            # counts what left through the outlet
-            "granular_volume": {"initial": volume0, "final": volume} if discharging else
-            {"initial": volume0, "final": volume, "relative_error": (volume - volume0) / volume0},
             "air_viscosity": case.material.air_viscosity, "warnings": warnings}
         statistics = next(monitor for monitor in monitors if isinstance(monitor, StepStatistics))
         if case.is_silo and m.schedule.names != ["discharge"]:

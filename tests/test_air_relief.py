@@ -4,7 +4,6 @@ linear in the step's unknowns, so one exact Newton step (full step, no line sear
 round-off, whatever the momentum, temperature and level-set rows still carry. Decided by the new phi they
 are not: the relief weight moves with phi inside Newton and the rows keep a residual."""
 import numpy as np
-import pytest
 from mpi4py import MPI
 
 from granflow import fenicsx

@@ -1,6 +1,6 @@
-"""End to end (issue 4): the drum with segregation, d_c/d_f = 2, omega0 = 0.2, one revolution at
-0.3 rad/s on a coarse mesh. The fines volume is conserved, omega stays in [0, 1] in the bed, the layer
-below the free surface loses fines and the core of the bed gains them (the radial core)."""
+"""End to end: the drum with segregation, d_c/d_f = 2, omega0 = 0.2, one revolution at 0.3 rad/s on a
+coarse mesh. The fines volume is conserved, omega stays in [0, 1] in the bed, the layer below the free
+surface loses fines and the core of the bed gains them (the radial core)."""
 import json
 import math
 
@@ -15,7 +15,11 @@ from conftest import CASES, run_cli
 OMEGA0 = 0.2
 
 
+@pytest.mark.slow
 def test_drum_develops_a_radial_core(tmp_path):
+    """After one revolution the band below the surface has lost more than 5 % of its fines and the core has
+    gained more than 2 % (measured on this mesh: 11 % and 3.9 %, a margin of 2; with the percolation velocity's
+    sign flipped the core loses fines and the test fails), while the bed's mean stays omega0."""
     out = tmp_path / "drum_seg"
     run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet",
              "--set", f"time.end_time={2 * math.pi / 0.3}", "--set", "scene.mesh.size=0.01",
@@ -29,8 +33,9 @@ def test_drum_develops_a_radial_core(tmp_path):
     series = FieldSeries(out)
     m = radial_core(series.x, series.cells, series.at(len(series.times) - 1), series.times[-1], 0.3)
     print(m)
-    assert np.isfinite(m["core_omega"]) and np.isfinite(m["surface_omega"])
-    assert m["core_omega"] > OMEGA0 > m["surface_omega"]
+    assert m["core_cells"] >= 20 and m["surface_cells"] >= 20
+    assert m["surface_omega"] < 0.95 * OMEGA0 and m["core_omega"] > 1.02 * OMEGA0
+    assert m["bed_omega"] == pytest.approx(OMEGA0, rel=0.02)
 
 
 def test_split_coupling_equals_monolithic_when_the_flow_ignores_the_fines(tmp_path):
