@@ -15,7 +15,7 @@ import ufl
 
 from . import outlet_modes
 from .monitors import Monitor
-from .output.outlet_log import OutletLog
+from .output.outlet_log import BoundaryVolume, OutletLog
 from .output.samples import sample_statistics
 from .physics.outlet import discharge_rate, outlet_area
 from .timestepping import finished
@@ -94,6 +94,9 @@ class Discharge(Monitor):
         if state is not None and "outlet" in state:
             self.log.restore(state["outlet"])
             self.stagnant = {float(k): v for k, v in state.get("stagnant", {}).items()}
+        self.top = BoundaryVolume()               # phi carried out through an open top (interface.top_outflow)
+        if state is not None and "top" in state:
+            self.top.restore(state["top"])
         history = (state or {}).get("outflow_window") or [(t_open if t is None else t, self.log.discharged_volume)]
         self.outflow = WindowedOutflow(case.operation.stall_window, history)
 
@@ -126,6 +129,8 @@ class Discharge(Monitor):
                      self.depth * record.volume, self.depth * self._fines_inside() if self.has_fines else nan,
                      a0=float(m.ctx.ddt.a0.value), a2=float(m.ctx.ddt.a2.value))
         self.outflow.add(t, self.log.discharged_volume)
+        self.top.add(self.depth * m.top_flux(m.ctx.fields.phi.now), dt, float(m.ctx.ddt.a0.value),
+                     float(m.ctx.ddt.a2.value))
         f = record.discharged = self.fraction_discharged
         for mark in STAGNANT_MARKS:
             if mark not in self.stagnant and f >= mark:
@@ -168,7 +173,7 @@ class Discharge(Monitor):
             return {}
         return {"outlet": self.log.state(), "stagnant": {f"{k:g}": v for k, v in self.stagnant.items()},
                 "discharge_start": [self.volume0, self.fines0, self.t_open],
-                "outflow_window": [list(p) for p in self.outflow.history]}
+                "outflow_window": [list(p) for p in self.outflow.history], "top": self.top.state()}
 
     def summary(self) -> Dict[str, object]:
         """The discharge's part of summary.json (closes the outlet log and writes samples.csv): the balances
@@ -177,11 +182,12 @@ class Discharge(Monitor):
             return {}
         rho, depth, volume = self.case.material.density, self.depth, self.volume
         samples = self.log.close()
-        inside, out = depth * volume, self.log.discharged_volume
+        inside, out, top = depth * volume, self.log.discharged_volume, self.top.total
         initial = depth * self.volume0
         s: Dict[str, object] = {
             "granular_balance": {"initial_mass": rho * initial, "inside_mass": rho * inside,
-                                 "discharged_mass": rho * out, "relative_error": (inside + out - initial) / initial},
+                                 "discharged_mass": rho * out, "top_outflow_mass": rho * top,
+                                 "relative_error": (inside + out + top - initial) / initial},
             "fraction_discharged": self.fraction_discharged}
         if self.has_fines:
             f_in, f_out = depth * self._fines_inside(), self.log.discharged_fines

@@ -1,4 +1,4 @@
-"""Silo discharge (issue 5) on coarse meshes, short discharges: outlet log, balances, samples, resume."""
+"""Silo discharge on coarse meshes, short discharges: outlet log, balances, samples, resume."""
 import csv
 import json
 
@@ -25,12 +25,17 @@ def rows(path):
 
 @pytest.mark.parametrize("planar", [False, True], ids=["axisymmetric", "planar"])
 def test_balances_close(tmp_path, planar):
+    """The level set and the fines are conservative discretisations: tested with 1, each residual is the
+    change of the volume inside plus what crossed the outlet (and, for phi, an open top: interface.
+    top_outflow), so the balances close to the Newton tolerance, not to the mesh's error. At atol = rtol =
+    1e-10 both are below 1e-9 (measured: 2e-12 and 3e-12; the planar silo's 6.6e-6 of phi through its top
+    left the granular balance 3.3e-6 open while the balance did not count it)."""
     extra = ["--set", "scene.axisymmetric=false", "--set", "operation.planar_depth=0.1"] if planar else []
-    out = silo_run(tmp_path, "silo", 1.0, extra)
+    out = silo_run(tmp_path, "silo", 1.0, extra + ["--set", "solver.atol=1e-10", "--set", "solver.rtol=1e-10"])
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "completed", s["message"]
-    assert abs(s["granular_balance"]["relative_error"]) < 1e-5
-    assert abs(s["fines_balance"]["relative_error"]) < 1e-5
+    assert abs(s["granular_balance"]["relative_error"]) < 1e-9
+    assert abs(s["fines_balance"]["relative_error"]) < 1e-9
     log = rows(out / "outlet.csv")
     assert len(log) == s["steps"]
     assert float(log[-1]["fraction_discharged"]) == pytest.approx(s["fraction_discharged"])

@@ -86,17 +86,22 @@ def reinitialisation_flux(ctx, q=None):
     return -gamma * (eps * ufl.grad(q) - q * (1 - phi) * last_normal(ctx))
 
 
+def top_outflow(ctx, mix):
+    """The transport's outflow speed through an open top, max(u.n, 0): what leaves carries phi, inflow
+    (air drawn in as the bed sinks) carries phi = 0."""
+    return ufl.max_value(ufl.dot(transport_velocity(ctx, mix), ufl.FacetNormal(ctx.mesh)), 0.0)
+
+
 def residual(ctx, mix):
     phi, s = ctx.fields.phi.now, ctx.fields.phi.test
     u = transport_velocity(ctx, mix)
     w = ctx.ops.weight
     F = (ctx.ddt(phi, ctx.fields.phi.prev, ctx.fields.phi.older) * s
          - ufl.dot(u * phi + reinitialisation_flux(ctx) + escape_flux(ctx), ufl.grad(s))) * w * ctx.dx  # (L1, L1e)
-    nf = ufl.FacetNormal(ctx.mesh)
     if ctx.has_boundary("outlet"):
         F += phi * outflow_velocity(ctx) * s * w * ctx.ds("outlet")
     if ctx.has_boundary("top"):
-        F += phi * ufl.max_value(ufl.dot(u, nf), 0.0) * s * w * ctx.ds("top")   # inflow carries phi = 0
+        F += phi * top_outflow(ctx, mix) * s * w * ctx.ds("top")
     if ctx.feed is not None:               # the fill stage's feed: granular volume created at the rate S
         F -= ctx.feed.rate * s * w * ctx.dx                                                   # (L1f)
     return (ctx.scales.length / ctx.scales.velocity) * F

@@ -24,7 +24,7 @@ from .block import Block
 from .context import Context, Scales, TimeDerivative
 from .flow import Flow
 from .fluidity import Fluidity
-from .interface import Interface
+from .interface import Interface, top_outflow
 from .segregation import Segregation
 from .state import Field, Fields
 from .temperature import Temperature
@@ -237,6 +237,13 @@ class Model:
         transport's outflow velocity (what enters a free orifice carries no grains)."""
         return self._scalar("outlet", expr, lambda e: e * outflow_velocity(self.ctx) * self.ctx.ops.volume_weight
                             * self.ctx.ds("outlet"))
+
+    def top_flux(self, expr) -> float:
+        """int expr u.n over the open top where it flows out (interface.top_outflow), 0 without a top."""
+        if not self.ctx.has_boundary("top"):
+            return 0.0
+        return self._scalar("top", expr, lambda e: e * top_outflow(self.ctx, self.mixture)
+                            * self.ctx.ops.volume_weight * self.ctx.ds("top"))
 
     def integral(self, expr) -> float:
         """int expr dV over the domain (2 pi r weight when axisymmetric), reduced over ranks."""
