@@ -186,8 +186,12 @@ def test_outlet_air_breakthrough_is_the_last_full_rate_step(tmp_path):
 
     from granflow.postprocess.silo import outlet_air_breakthrough
     Q, V0, dt = 1e-5, 1e-3, 0.05
-    (tmp_path / "case.yaml").write_text(yaml.safe_dump({"operation": {"outlet_mode": "rate", "outlet_rate": Q,
-                                                                      "outlet_ramp": 0.5}}))
+    def write_case(**operation):                  # the shipped funnel silo with these operation keys
+        case = yaml.safe_load((CASES / "silo_funnel.yaml").read_text())
+        case["operation"].update(operation)
+        (tmp_path / "case.yaml").write_text(yaml.safe_dump(case))
+
+    write_case(outlet_mode="rate", outlet_rate=Q, outlet_ramp=0.5)
     (tmp_path / "summary.json").write_text(json.dumps({"granular_volume": {"initial": V0}}))
     rows, volume = [], V0
     for k in range(1, 201):                       # t = 0.05 ... 10 s, 1 s of wall time per step
@@ -209,7 +213,7 @@ def test_outlet_air_breakthrough_is_the_last_full_rate_step(tmp_path):
     assert b["steps_after_breakthrough"] == 80 and b["rejected_after_breakthrough"] == 40
     assert b["wall_after_breakthrough"] == pytest.approx(80.0) and b["wall_share_after_breakthrough"] == \
         pytest.approx(0.4)
-    (tmp_path / "case.yaml").write_text(yaml.safe_dump({"operation": {"outlet_mode": "free"}}))
+    write_case(outlet_mode="free")
     assert outlet_air_breakthrough(tmp_path) == {}
 
 
