@@ -2,9 +2,11 @@
 import csv
 import json
 
+import h5py
 import pytest
 
 from conftest import CASES, assert_headers_name_units, run_cli
+from granflow.case import load_case
 from granflow.output.table import read_rows
 
 COARSE = ["--set", "scene.mesh.size=0.008", "--set", "scene.mesh.outlet_size=0.003", "--set", "output.interval=0.25",
@@ -230,18 +232,47 @@ def test_resumed_discharge_continues_the_log(tmp_path):
     assert abs(s["granular_balance"]["relative_error"]) < 1e-3
 
 
+def hopper_wall_speed_ratio(run_dir):
+    """The last output's speed near the hopper's wall (the last point inside the mesh on a horizontal line
+    at mid-hopper height) over its speed on the axis, read from the fields by the test's own code."""
+    import math
+    import matplotlib.tri as mtri
+    import numpy as np
+    g = load_case(run_dir / "case.yaml").scene.geometry
+    a, R, angle = g.outlet_width / 2, g.diameter / 2, math.radians(g.hopper_half_angle)
+    with h5py.File(run_dir / "fields.h5", "r") as h5:
+        x, cells = h5["Mesh/mesh/geometry"][:, :2], h5["Mesh/mesh/topology"][:]
+        last = max(h5["Function/u"].keys(), key=lambda k: float(k.replace("_", ".")))
+        speed = np.linalg.norm(h5[f"Function/u/{last}"][:, :2], axis=1)
+    height = (R - a) / math.tan(angle)
+    r = np.linspace(0.0, a + 0.5 * height * math.tan(angle), 400)
+    tri = mtri.Triangulation(x[:, 0], x[:, 1], cells)
+    line = mtri.LinearTriInterpolator(tri, speed)(r, np.full_like(r, x[:, 1].min() + 0.5 * height)).compressed()
+    return line[-1] / line[0]
+
+
 @pytest.mark.parametrize("name,regime", [("silo_funnel", "funnel"), ("silo_mass", "mass")])
 def test_flow_regime(tmp_path, name, regime):
-    """Funnel hopper: >= 20 % of the bed stagnant at 30 % discharged; mass-flow hopper: < 5 %."""
+    """At 32 % discharged (coarse meshes): in the funnel hopper (60 degrees) more than 20 % of the bed was
+    stagnant at 30 % discharged and the grains at the hopper's wall move at less than 0.15 of the axis speed
+    (measured: 33 % and 0.064); in the mass-flow hopper (15 degrees) none of it was (< 1 %) and the wall's
+    grains move at more than 0.15 of the axis speed (measured: 0 and 0.30). The wall-to-axis ratio is read
+    from the fields (hopper_wall_speed_ratio), not from the number the label is made of. The balances close
+    to 1e-6 at the default Newton tolerance (measured: 6e-9 to 5e-7)."""
     out = tmp_path / name
     run_cli(["run", CASES / f"{name}.yaml", "--out", out, "--set", "time.end_time=30",
              "--set", "operation.stop_fraction=0.32"] + COARSE, cwd=tmp_path)
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "completed" and s["fraction_discharged"] >= 0.32
-    stagnant = s["stagnant_fraction"]["0.3"]
-    assert (stagnant >= 0.2) if regime == "funnel" else (stagnant < 0.05)
+    stagnant, ratio = s["stagnant_fraction"]["0.3"], hopper_wall_speed_ratio(out)
+    print(name, stagnant, ratio)
+    if regime == "funnel":
+        assert stagnant > 0.2 and ratio < 0.15
+    else:
+        assert stagnant < 0.01 and ratio > 0.15
     assert s["flow_regime"] == regime
-    assert abs(s["granular_balance"]["relative_error"]) < 1e-3
+    assert abs(s["granular_balance"]["relative_error"]) < 1e-6
+    assert abs(s["fines_balance"]["relative_error"]) < 1e-6
     assert (out / "plots" / "outlet.png").is_file()
 
 
