@@ -393,22 +393,40 @@ def test_manufactured_flow_temperature(slip):
         assert abs(observed[field][-1] - order) < 0.3, (field, observed[field])
 
 
-def test_manufactured_flow_temperature_equal_order():
-    """The same manufactured solution (slip field) on the equal-order element (M1s). What the theory of
-    stabilised equal-order elements guarantees is the energy estimate, |u - u_h|_1 + ||p - p_h|| = O(h)
-    (Codina & Blasco 1997), so each of grad u, p and theta (its source holds eta D:D of the P1 velocity)
-    converges at order 1 at least, less 0.2 (set before measuring). The L2 velocity error is printed: duality
-    would give 2 asymptotically; these meshes measured 1.5."""
-    meshes = [8, 16, 32, 64]
+def equal_order_orders(meshes):
     errors = [solve_mms(n, True, "equal_order") for n in meshes]
     observed = {}
     for field in ("u", "grad_u", "p", "theta"):
         e = [row[field] for row in errors]
-        observed[field] = [math.log(e[i] / e[i + 1]) / math.log(2) for i in range(len(e) - 1)]
-        print(f"MMS equal order {field}: L2 errors {['%.3e' % v for v in e]}, observed orders "
+        observed[field] = [math.log(e[i] / e[i + 1]) / math.log(meshes[i + 1] / meshes[i]) for i in range(len(e) - 1)]
+        print(f"MMS equal order {field}: meshes {meshes}, L2 errors {['%.3e' % v for v in e]}, observed orders "
               f"{['%.2f' % o for o in observed[field]]}")
-    for field in ("grad_u", "p", "theta"):
-        assert observed[field][-1] > 1.0 - 0.2, (field, observed[field])
+    return observed
+
+
+def test_manufactured_flow_temperature_equal_order():
+    """The same manufactured solution (slip field) on the equal-order element (M1s). The theory of
+    stabilised equal-order elements guarantees the energy estimate, |u - u_h|_1 + ||p - p_h|| = O(h)
+    (Codina & Blasco 1997): the velocity gradient of P1 converges at exactly 1 (within 0.15 on the finest
+    pair, set before measuring: measured 1.00); theta's source holds eta D:D of that gradient, so theta
+    converges at 1 at least (less 0.2). The pressure converges faster than its estimate on these
+    structured meshes, at 2.9-3.0 on every pair here (falling to 2.35 by 128 cells: the slow test prints
+    it): it is held to at least 2.5 on these meshes, a measured value with its margin. theta's order between 16 and
+    32 cells is pre-asymptotic (0.4): the slow test below follows it to 128."""
+    observed = equal_order_orders([8, 16, 32, 64])
+    assert abs(observed["grad_u"][-1] - 1.0) < 0.15, observed["grad_u"]
+    assert min(observed["p"]) > 2.5, observed["p"]
+    assert observed["theta"][-1] > 1.0 - 0.2, observed["theta"]
+
+
+@pytest.mark.slow
+def test_equal_order_temperature_reaches_its_asymptotic_order():
+    """theta on the equal-order element from 48 to 128 cells: its error's order rises with refinement
+    (measured 1.45, 1.60, 1.70) towards the 2 that a source converging at O(h) in H^-1 gives in L2; each pair
+    is above 1.3 and the orders do not fall, so the plateau at 16-32 cells is pre-asymptotic, not a
+    stagnation."""
+    observed = equal_order_orders([48, 64, 96, 128])["theta"]
+    assert min(observed) > 1.3 and all(b > a - 0.05 for a, b in zip(observed, observed[1:])), observed
 
 
 def test_solver_recovers_after_a_failed_factorisation():
