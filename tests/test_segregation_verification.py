@@ -110,7 +110,8 @@ def test_shock_capturing_bounds_underresolved_shocks(tmp_path):
     """stabilisation supg with shock_capturing (S1dc) on the two-shock problem with D = S h/16, far below what
     the mesh resolves: without it SUPG over/undershoots past the admissibility bound and the run fails on
     100 cells; with c_dc = 1 it runs on 25, 50 and 100 cells, the fines conserved, the L1 error falling with
-    h (the shocks are as wide as the capturing makes them, ~h: no order is claimed)."""
+    h (the shocks are as wide as the capturing makes them, ~h: no order is claimed), and within 2x of the
+    error of SUPG alone where that is bounded (D = S h/2, 200 cells), as is the capturing's own error there."""
     omega0, t_end = 0.3, 0.5 * H / S
 
     def column(ny, c_dc):
@@ -127,7 +128,7 @@ def test_shock_capturing_bounds_underresolved_shocks(tmp_path):
         assert col.fines_mass_error() < 1e-10
     print("supg + shock capturing, D = S h/16: L1", ["%.2e" % e for e in errors])
     assert errors[0] > errors[1] > errors[2]
-    # its price where SUPG alone is bounded (D = S h/2, 200 cells): printed, docs/model.md S1dc
+    # where SUPG alone is bounded (D = S h/2, 200 cells), without and with the capturing
     resolved = []
     for c_dc in (0.0, 1.0):
         h = H / 200
@@ -136,6 +137,10 @@ def test_shock_capturing_bounds_underresolved_shocks(tmp_path):
         assert col.run() == 0
         resolved.append(col.two_shock_l1())
     print("D = S h/2, 200 cells: L1 without / with shock capturing", ["%.2e" % e for e in resolved])
+    # its price where SUPG alone is bounded, and the under-resolved error against the resolved one: each
+    # within 2x (measured 1.84x and 1.56x; docs/model.md S1dc quotes them)
+    assert resolved[1] < 2.0 * resolved[0]
+    assert errors[2] < 2.0 * resolved[0]
 
 
 def test_rotated_gravity_settles_fines_towards_new_down(tmp_path):
