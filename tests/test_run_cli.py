@@ -71,6 +71,18 @@ def test_run_outputs(tmp_path, monkeypatch):
     p_plus = 0.5 * (last["p"] + np.sqrt(last["p"] ** 2 + p_s ** 2))
     expected = last["shear_rate"] * d / np.sqrt(p_plus / rho_g)
     assert np.max(np.abs(last["inertial_number"] - expected)) <= 1e-12 * np.max(expected)
+    # the bed, turned 1.7 degrees from rest, is hydrostatic: along the vertical through the axis, more than
+    # 5 mm below the surface, -dp/dy = rho_g g within 2 % (the rotation's accelerations are Fr = 9e-4 of g;
+    # measured 0.34 %)
+    import matplotlib.tri as mtri
+    tri = mtri.Triangulation(series.x[:, 0], series.x[:, 1], series.cells)
+    y = np.linspace(-0.999 * case.scene.geometry.diameter / 2, 0.0, 500)
+    p_line, phi_line = (mtri.LinearTriInterpolator(tri, last[f])(np.zeros_like(y), y).filled(np.nan)
+                        for f in ("p", "phi"))
+    bed = (phi_line > 0.99) & (y < y[np.argmax(phi_line < 0.5)] - 0.005)
+    assert bed.sum() > 100
+    slope = np.polyfit(y[bed], p_line[bed], 1)[0]
+    assert -slope == pytest.approx(rho_g * case.physics.gravity, rel=0.02)
     # every plot of the tumbler report labels both axes (with units where a quantity has one)
     from granflow.postprocess import plots
     from granflow.postprocess.report import tumbler_report
