@@ -39,12 +39,14 @@ def reference(zeta, h, slip_ratio, nodes=4001):
     return ys, u, g, g_loc
 
 
-@pytest.mark.parametrize("mass, expected", [("consistent", 1.7), ("lumped", 1.3)])
-def test_nonlocal_chute_converges_to_the_1d_solution(mass, expected):
-    """With the consistent mass order 2 in L2 expected (set before measuring: g is P1 and the strain rate is
-    mu g). Mass-lumped (the default), the reaction is a vertex (trapezoid) rule, and g_loc ~ sqrt(h - y) at
-    the free surface: the rule's error on that endpoint singularity is O(h^1.5), so 1.5 is expected (1.3
-    allowed for the pre-asymptotic range; set from that argument, after the first lumped run measured 1.41).
+@pytest.mark.parametrize("mass, meshes", [("consistent", (8, 16, 32)), ("lumped", (16, 32, 64))])
+def test_nonlocal_chute_converges_to_the_1d_solution(mass, meshes):
+    """With the consistent mass order 2 in L2 expected: g is P1 and the strain rate is mu g; more than 1.7
+    required (set before measuring; measured 2.29, 2.11; on finer meshes the error meets the finite-difference
+    reference's own, ~1e-6). Mass-lumped (the default), the reaction is a vertex (trapezoid) rule, and
+    g_loc ~ sqrt(h - y) at the free surface: the rule's error on that endpoint singularity is O(h^1.5), so the
+    orders must rise towards 1.5 and the finest be within 0.1 of it (measured 1.41, 1.455; 1.486 on 128):
+    the consistent mass's 2 fails it.
     The nonlocal profile differs from the local law's (g = g_loc) by more than ten times the finest error:
     the cooperativity length xi = 3.1 mm against h = 10 mm is what is tested."""
     zeta, h, slip = math.radians(22.0), 0.01, 2.0
@@ -52,7 +54,7 @@ def test_nonlocal_chute_converges_to_the_1d_solution(mass, expected):
     rheology = dict(law="nonlocal_fluidity", eta_min=0.0, eta_max=1e8, nonlocal_amplitude=A, fluidity_mass=mass,
                     **JOP)
     errors = []
-    for n in (8, 16, 32):
+    for n in meshes:
         model = solve_chute(n, zeta, h, slip, rheology, ys, u, fluidity=(ys, g))
         errors.append(relative_error(model, ys, u))
     orders = [math.log(errors[i] / errors[i + 1]) / math.log(2) for i in range(2)]
@@ -62,7 +64,10 @@ def test_nonlocal_chute_converges_to_the_1d_solution(mass, expected):
     departure = float(np.sqrt(np.mean((u - u_local) ** 2) / np.mean(u ** 2)))
     print(f"nonlocal chute ({mass}): L2 errors {['%.2e' % e for e in errors]}, orders "
           f"{['%.2f' % o for o in orders]}, nonlocal vs local profile {departure:.3f}, g(h)/g(0) {g[-1] / g[0]:.3f}")
-    assert orders[-1] > expected, orders
+    if mass == "consistent":
+        assert orders[-1] > 1.7, orders
+    else:
+        assert orders[0] < orders[1] and abs(orders[1] - 1.5) < 0.1, orders
     assert departure > 10 * errors[-1]
 
 
