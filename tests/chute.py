@@ -10,7 +10,7 @@ from dolfinx import fem
 from granflow import fenicsx
 from granflow.physics.model import Model
 from granflow.solver import NonlinearSolver
-from verification import l2_norm, pin_velocity, rectangle_scene, tumbler_case
+from verification import l2_norm, rectangle_scene, tumbler_case
 
 JOP = {"mu_s": 0.38, "mu_2": 0.64, "I_0": 0.279}
 RHO, NU, D = 1500.0, 0.6, 1.0e-3          # bulk density, solid fraction, diameter
@@ -38,10 +38,9 @@ def end_tractions(ctx, zeta, h, side_wall=None, depth=None):
 
 
 def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, side_wall=None, depth=None,
-                pinned_ends=False, solver=None):
+                solver=None):
     """The steady chute on n x n cells with the case's `rheology` section; (ys, profile) the reference
-    velocity, (x 0.8) the initial guess, as `fluidity` (ys, g) is for g; the ends carry uniform flow's traction,
-    or with pinned_ends the reference velocity (a weaker test: the ends hold the interior near it)."""
+    velocity, (x 0.8) the initial guess, as `fluidity` (ys, g) is for g; the ends carry uniform flow's traction."""
     material = {"density": RHO, "solid_fraction": NU, "diameter": D, "slip_ratio": slip_ratio,
                 "air_density": RHO_A}
     operation = {"rotation_speed": 0.0}
@@ -57,14 +56,12 @@ def solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, fluidity=None, si
         "wall": lambda x: np.isclose(x[1], 0.0),
         "top": lambda x: np.isclose(x[1], h),
         "outlet": lambda x: np.isclose(x[0], 0.0) | np.isclose(x[0], h)})
-    model = Model(case, scene, extra=None if pinned_ends else lambda ctx: end_tractions(ctx, zeta, h, side_wall, depth))
+    model = Model(case, scene, extra=lambda ctx: end_tractions(ctx, zeta, h, side_wall, depth))
     model.gravity.value[:] = [G * math.sin(zeta), -G * math.cos(zeta)]
 
     def reference(x):
         return np.vstack([np.interp(x[1], ys, profile), np.zeros(x.shape[1])])
 
-    if pinned_ends:
-        pin_velocity(model, 2, reference)
     model.initial_state()
     model.assign("p", lambda x: chute_weight(zeta) * (h - x[1]), model.w)
     model.assign("u", lambda x: 0.8 * reference(x), model.w)

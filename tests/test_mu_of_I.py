@@ -24,8 +24,7 @@ def test_partial_regularisation_is_continuous_and_well_posed():
     assert 0.01 < mu_of_I.regularisation_constants(*JOP.values(), 0.0, 1.9)[0] < 0.03
 
 
-def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation="barker_gray", pinned_ends=False,
-          solver=None):
+def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation="barker_gray", solver=None):
     """The mu(I) chute (tests/chute.py) against its exact profile: I(y) from the stress ratio
     tan(zeta) - mu_w (h - y)/W (side walls) or tan(zeta), gamma_dot = I sqrt(p/rho_p)/d."""
     zeta = math.radians(zeta_deg)
@@ -45,9 +44,9 @@ def chute(n, zeta_deg, h, slip_ratio, side_wall=None, depth=None, regularisation
     from_surface = np.concatenate([[0.0], np.cumsum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(s))])
     ys = (h - s * s)[::-1]
     profile = (u_slip + from_surface[-1] - from_surface)[::-1]
-    rheology = dict(law="mu_I", regularisation=regularisation, eta_min=0.0, **JOP)
+    rheology = dict(law="mu_I", regularisation=regularisation, eta_min=0.0, eta_max=1e8, **JOP)
     model = solve_chute(n, zeta, h, slip_ratio, rheology, ys, profile, side_wall=side_wall, depth=depth,
-                        pinned_ends=pinned_ends, solver=solver)
+                        solver=solver)
     return model, local_I, (ys, profile)
 
 
@@ -84,15 +83,16 @@ def test_side_wall_friction_sets_the_stress_ratio():
     """Jop et al. (2005): between walls W apart, steady flow has mu(I(y)) = tan zeta - mu_w (h - y)/W, so
     I falls with depth; the computed I at quarter, half and three-quarter depth against that relation
     (to 2 %, set before measuring: the P1 pressure and P2 shear rate on the 16-cell mesh), and the
-    velocity profile converges to the quadrature of that I(y), with the ends pinned to it: on the free-ended
-    chute the I relation holds to 0.6 % but the velocity error stalls at 0.7 % from 8 to 16 cells (not
-    explained yet; open in issue 13)."""
+    free-ended chute's velocity converges to the quadrature of that I(y) at order 2 (more than 1.7, as the
+    Bagnold chute; measured 2.13, 2.06). eta_max is 1e8 here, so that the law's series cap (R2d) is the
+    plain mu(I) to 1e-7: at the case default 1e4 the cap lowers the stress at the bed by 8e-4, where
+    dI/dmu ~ 50/I, so I is 1.6 % higher there and the velocity error stalls at 0.66 % (measured)."""
     # 25 deg: I from 0.026 at the bed to 0.139 at the surface. (At 28 deg, h = 12 mm, whose surface flows at
-    # I = 0.39, Newton stalled at a residual of 1e-8 on the free-ended chute: measured, open in issue 13.)
+    # I = 0.39, Newton diverges (DIVERGED_DTOL) on 4, 8 and 16 cells: measured, a robustness case.)
     zeta, h, mu_w, W = 25.0, 0.008, 0.4, 0.05
     errors = []
     for n in (4, 8, 16):
-        model, local_I, (ys, profile) = chute(n, zeta, h, slip_ratio=2.0, side_wall=mu_w, depth=W, pinned_ends=True)
+        model, local_I, (ys, profile) = chute(n, zeta, h, slip_ratio=2.0, side_wall=mu_w, depth=W)
         errors.append(relative_error(model, ys, profile))
     mix = model.mixture
     Vp = model.space("p")
