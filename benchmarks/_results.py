@@ -24,7 +24,7 @@ RELIEF_FROM_NEW_PHI = "solver.air_relief_lagged=false"
 # drum_revolution, regularisation, tumbler_comparison, drum_frames, robustness's windows).
 WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 # cases/drum.yaml's and sdc.yaml's solver before they took the equal-order flow element, no line search and
-# Newton-Krylov on the step's LU (issue 15; docs/calibration.md#the-drum-cases-solver): Taylor-Hood, the l2 line
+# Newton-Krylov on the step's LU (docs/calibration.md#the-drum-cases-solver): Taylor-Hood, the l2 line
 # search, an LU every Newton iteration (adc.yaml's still). Pinned by speed.py's drum and sdc rows (the levers'
 # reference), robustness.py --drum-solver before and drum_revolution.py --solver taylor_hood / equal_order, so
 # that they regenerate their tables; tumbler_comparison.py, drum_frames.py, regularisation.py,
@@ -32,11 +32,11 @@ WALL_PENALTY_ON_MIXTURE = "solver.nitsche_viscosity=mixture"
 TUMBLER_SOLVER_BEFORE = ["solver.flow_element=taylor_hood", "solver.petsc_options.snes_linesearch_type=l2",
                       "solver.reuse_factorisation=false"]
 TUMBLER_SOLVER_CASES = ("drum", "sdc")        # the cases whose own solver changed (the pin matters for them)
-# cases/silo_funnel.yaml before it stopped at its 18th sample (operation.stop_when_sampled, issue 15): it ran
+# cases/silo_funnel.yaml before it stopped at its 18th sample (operation.stop_when_sampled): it ran
 # on to the stall. The benchmarks not re-run since pin it (speed.py's silo rows, silo_discharge.py,
 # segregation_coupling.py), so that they regenerate their tables; speed.py's lever "stop when sampled" is the case.
 SILO_STOP_BEFORE = ["operation.stop_when_sampled=false"]
-# cases/dem_silo_flat.yaml's steps before it took time.target_iterations 6 and time.dt_initial 2.5e-4 s (issue 15:
+# cases/dem_silo_flat.yaml's steps before it took time.target_iterations 6 and time.dt_initial 2.5e-4 s:
 # the step grows after 3 Newton iterations too, and starts where its first step passes; results/speed_full.csv's
 # rows "target_iterations 6", "dt_initial 2.5e-4 s" and "defaults of a82d522"). The benchmarks not re-run since
 # pin them (robustness.py's dem_silo_flat rows, dem_silo_segregation.py, free_orifice.py, dem_side_walls.py's

@@ -1,4 +1,4 @@
-"""granflow against the LIGGGHTS simulations of shared/reference/dem (issue 13's validation; not a test).
+"""granflow against the LIGGGHTS simulations of shared/reference/dem (validation; not a test).
 
 Runs (or, with --collect, reads) cases/dem_drum.yaml and cases/dem_silo_flat.yaml for each rheology law
 asked for, and compares with the DEM's own measures:

@@ -1,4 +1,4 @@
-"""Speed against error of the coupled solver on the drum (issue 3).
+"""Speed against error of the coupled solver on the drum.
 
 One revolution (t = 2 pi / omega) of cases/drum.yaml at each rotation speed on each mesh: wall time,
 cells, dofs, steps, rejected steps, Newton iterations per step (mean, max), status, and the mid-chord

@@ -1,4 +1,4 @@
-"""What the equal-order flow element costs per Newton iteration against Taylor-Hood (issue 15's structural
+"""What the equal-order flow element costs per Newton iteration against Taylor-Hood (the structural
 lever; not a test).
 
 On each default scene's mesh, the monolithic Jacobian at the initial state (a split-coupled silo solves

@@ -1,4 +1,4 @@
-"""The effect of the regularisations on the answer (issue 3): one revolution of the coarse drum with each
+"""The effect of the regularisations on the answer: one revolution of the coarse drum with each
 regularisation varied around the baseline; the tumbler report's measures (averaged over the revolution)
 and the wall time, against the baseline. Writes results/regularisation.{csv,json}.
 

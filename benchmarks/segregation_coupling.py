@@ -1,4 +1,4 @@
-"""Monolithic against split coupling of the segregation block (issue 4): speed and error.
+"""Monolithic against split coupling of the segregation block: speed and error.
 
 Both scenes run with solver.coupling = monolithic and = split:
   - the drum with segregation (d_c/d_f = 2, omega0 = 0.2, one revolution at 0.3 rad/s, 10 mm mesh): wall

@@ -1,4 +1,4 @@
-"""Speed against error of the fines transport on the two-shock problem (issue 4).
+"""Speed against error of the fines transport on the two-shock problem.
 
 For each mesh (cells over H), numerical diffusion D_omega = c_D S h and time step dt = CFL h / S: wall time,
 steps, L1 error against the exact two-shock solution at t = H/(2S), over/undershoot of omega outside

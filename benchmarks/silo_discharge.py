@@ -1,4 +1,4 @@
-"""Speed against error of a full short-silo discharge (issue 5).
+"""Speed against error of a full short-silo discharge.
 
 cases/silo_funnel.yaml and silo_mass.yaml at mesh-scale:dt_max variants (bulk and outlet sizes scaled
 together; time.dt_max the largest step): wall time, cells, steps, Newton iterations, discharged fraction,

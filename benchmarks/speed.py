@@ -112,7 +112,7 @@ LEVERS = {
     "equal-order flow, no line search": (EQUAL_ORDER + ["solver.petsc_options.snes_linesearch_type=basic"], {}, 1),
     "equal-order flow, mesh 0.75x": (EQUAL_ORDER + SILO_MESH_075, {}, 1),
     "equal-order flow, no line search, Newton-Krylov on the last LU": (DRUM_CASE_SOLVER, {}, 1),
-    # the drum case's own 60 s (issue 15's target), its h/d at 60 s against the defaults' at one revolution
+    # the drum case's own 60 s (the speed target), its h/d at 60 s against the defaults' at one revolution
     "the drum case's 60 s": (DRUM_CASE_SOLVER + ["time.end_time=60"], {}, 1),
     "trust-region Newton": (["solver.petsc_options.snes_type=newtontr"], {}, 1),
     "equal-order flow, dt_max 0.1 s, trust-region Newton": (EQUAL_ORDER + TRUST_REGION_DT01, {}, 1),

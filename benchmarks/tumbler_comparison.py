@@ -1,4 +1,4 @@
-"""The thesis's tumbler comparison (issue 6): drum, SDC and ADC at 0.3 rad/s, and the drum's mid-chord
+"""The thesis's tumbler comparison: drum, SDC and ADC at 0.3 rad/s, and the drum's mid-chord
 active depth against the rotation speed.
 
 1. `granflow sweep` of cases/drum.yaml, sdc.yaml, adc.yaml as they stand (60 s, the thesis's): h/d at
