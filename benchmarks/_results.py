@@ -1,5 +1,6 @@
 """Shared by the benchmarks: where results go, how a table is written (CSV + JSON) and read."""
 import csv
+import json
 import math
 import os
 import subprocess
@@ -79,8 +80,17 @@ def read_csv(path):
                 for r in csv.DictReader(l for l in f if not l.startswith("#"))]
 
 
-def write_table(name: str, rows, extra=None) -> None:
-    """results/<name>.csv with the rows, results/<name>.json with the rows (and `extra` entries)."""
+def write_table(name: str, rows, extra=None, merge_on=None) -> None:
+    """results/<name>.csv with the rows, results/<name>.json with the rows (and `extra` entries). merge_on:
+    a function of a row giving its key; the table's rows with the key of a new row are replaced by it, the
+    others kept (a call that re-runs some rows of a table)."""
+    if merge_on is not None and (OUT / f"{name}.json").is_file():
+        old = json.loads((OUT / f"{name}.json").read_text())
+        old = old["rows"] if isinstance(old, dict) else old
+        new = {merge_on(r) for r in rows}
+        rows = [r for r in old if merge_on(r) not in new] + list(rows)
+        keys = list(dict.fromkeys(k for r in rows for k in r))
+        rows = [{k: r.get(k) for k in keys} for r in rows]
     OUT.mkdir(exist_ok=True)
     write_rows(OUT / f"{name}.csv", rows)
     payload = rows if extra is None else dict(extra, rows=rows)

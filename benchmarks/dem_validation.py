@@ -12,7 +12,8 @@ asked for, and compares with the DEM's own measures:
 Wall time beside LIGGGHTS's (919 s drum, 1611 s silo). Writes results/dem_validation.{csv,json,png}.
 
     .venv/bin/python benchmarks/dem_validation.py [--laws mu_I artoni_theta] [--scenes drum silo]
-        [--set KEY=VALUE ...] [--collect]
+        [--set KEY=VALUE ...] [--label "what the sets change"] [--collect]
+(the rows of a call replace those of the same scene, law and label in the results; the others are kept)
 """
 import argparse
 import json
@@ -31,10 +32,12 @@ LIGGGHTS_WALL = {"drum": 919.0, "silo": 1611.0}
 DRUM_WINDOW = 4.4          # s: the DEM averages after 0.4 s settling and a 4 s transient
 CORNER = {"x": 0.03, "z": (0.01, 0.03), "speed": 1e-3, "at": 0.30}
 FAN_C_D = 0.042            # Fan et al. (2014)'s shear-driven diffusion D = 0.042 |gamma_dot| d^2
+# the one constant of each percolation law that a fit sets (benchmarks/dem_silo_segregation.py)
+PERCOLATION_CONSTANT = {"thesis_linear": "K", "schlick_2015": "C_S", "trewhela_2021": "B"}
 
 
-def run(scene, law, extra, collect):
-    folder = OUT / "dem" / f"{scene}_{law}"
+def run(scene, law, extra, collect, label="as shipped"):
+    folder = OUT / "dem" / (f"{scene}_{law}" if label == "as shipped" else f"{scene}_{law}_{label.replace(' ', '_')}")
     if not collect:
         run_granflow(CASES[scene], folder, [f"physics.rheology.law={law}"] + list(extra), quiet=False)
     return folder
@@ -165,6 +168,10 @@ def silo_row(folder):
     out["dem_regime"] = "funnel"
     out["level_set_over_fan_diffusion"] = diffusion_ratios(folder, CORNER["at"], FAN_C_D)[2]
     if c.physics.segregation:
+        perc = c.physics.segregation_params.percolation
+        out["closure"] = f"{perc.law} {PERCOLATION_CONSTANT.get(perc.law, '')}".strip()
+        if perc.law in PERCOLATION_CONSTANT:
+            out["closure"] += f" = {getattr(perc, PERCOLATION_CONSTANT[perc.law]):g}"
         x, norm = equal_mass_samples(outlet, c.physics.segregation_params.omega0)
         dem_s = read_csv(DEM / "silo_flat_bottom" / "samples.csv")
         ref = np.array([r["normalized_fines"] for r in dem_s])
@@ -178,17 +185,18 @@ def main():
     ap.add_argument("--laws", nargs="+", default=["mu_I"])
     ap.add_argument("--scenes", nargs="+", default=["drum", "silo"])
     ap.add_argument("--set", action="append", default=[], dest="extra")
+    ap.add_argument("--label", default="as shipped", help="the rows' setting (with --set: what it changes)")
     ap.add_argument("--collect", action="store_true")
     a = ap.parse_args()
     rows, plots, sample_curves = [], [], []
     for scene in a.scenes:
         for law in a.laws:
-            folder = run(scene, law, a.extra, a.collect)
+            folder = run(scene, law, a.extra, a.collect, a.label)
             if not (folder / "summary.json").is_file():
                 print(f"{folder}: no summary.json, skipped")
                 continue
             measures, summary = drum_row(folder) if scene == "drum" else silo_row(folder)
-            row = {"scene": scene, "law": law, "status": summary["status"], "time": summary["time"],
+            row = {"scene": scene, "law": law, "setting": a.label, "status": summary["status"], "time": summary["time"],
                    "cells": summary["cells"], "steps": summary["steps"], "rejected_steps": summary["rejected_steps"],
                    "newton_mean": summary["newton_iterations_per_step"]["mean"], "wall_time": summary["wall_time"],
                    "liggghts_wall_time": LIGGGHTS_WALL[scene],
@@ -206,9 +214,7 @@ def main():
             print(json.dumps(row, indent=1))
     if not rows:
         return
-    keys = sorted({k for r in rows for k in r}, key=lambda k: [list(r) for r in rows][0].index(k)
-                  if k in rows[0] else 999)
-    write_table("dem_validation", [{k: r.get(k) for k in keys} for r in rows])
+    write_table("dem_validation", rows, merge_on=lambda r: (r["scene"], r["law"], r.get("setting") or "as shipped"))
     if plots:
         _, depths, _, dem = plots[0]
         plot_series("dem_validation",

@@ -389,6 +389,9 @@ def readme_table(readme):
              ("sdc", "defaults"): "the same double cone on Taylor-Hood, l2 and an LU per iteration (its solver before)",
              ("adc", "defaults"): "`cases/adc.yaml`, its whole 60 s",
              ("dem_silo", "defaults"): "`cases/dem_silo_flat.yaml`, the DEM silo's whole discharge (12 s; LIGGGHTS: 1611 s)",
+             ("dem_silo", "defaults with the thesis closure, on a faster machine"):
+                 "the same DEM silo with the thesis's closure (its default before), on a machine of the same type "
+                 "that ran it twice as fast",
              ("silo", "equal-order flow"): "the funnel silo with `solver.flow_element: equal_order`",
              ("drum", "equal-order flow"): "the drum on the equal-order element with the l2 line search and an LU "
                                            "per iteration",
@@ -464,7 +467,7 @@ def main():
         rows = []
         for scene in a.scenes:
             rows += full_runs(scene, (a.levers or FULL_LEVERS[scene]) + against, a.collect)
-            write_table("speed_full", rows)
+            write_table("speed_full", rows, merge_on=lambda r: (r["scene"], r["lever"]))
         return
     rows = []
     for scene in a.scenes:

@@ -1,7 +1,8 @@
 # The LIGGGHTS quasi-2D flat-bottomed silo of shared/reference/dem/silo_flat_bottom (README there), as
 # faithfully as the schema allows: a planar section of the 5 mm thick cell, the nonlocal fluidity law with
 # the literature's glass-bead constants, the friction of the front and back walls, and a free orifice whose
-# rate the flow sets. No parameter is tuned to the DEM's answer.
+# rate the flow sets. The flow's parameters are not tuned to the DEM's answer; the segregation constant K is
+# fitted to its outlet samples (below).
 scene:
   family: silo
   regime: funnel
@@ -34,6 +35,11 @@ physics:
   segregation: true
   segregation_params:
     omega0: 0.2            # DEM: 20.00 wt % fines (its weak filling-induced sorting is not modelled)
+    percolation:
+      law: thesis_linear   # thesis eq. 2.12, v_s = K d_c (1 - omega)(1 - d_f/d_c) |gamma_dot|
+      K: 1.25              # fitted on this DEM silo's 18 outlet samples (benchmarks/dem_silo_segregation.py,
+                           # results/dem_silo_segregation.csv), the best of the closures it fitted; the
+                           # thesis's K(omega), fitted to other materials, is the schema's default
 operation:
   outlet_mode: free        # DEM: the slot opens to the atmosphere at t = 0.40 s
   planar_depth: 0.005      # DEM: 5 mm between the front and back walls

@@ -48,13 +48,7 @@ physics:
     mu_s: 0.38
     mu_2: 0.64
     I_0: 0.279
-    mu_infinity: 0.0
-    regularisation: barker_gray
-    nonlocal_amplitude: 0.48
-    fluidity_mass: lumped
-    yield_smoothing: 0.01
     interface_pressure_band: 2.0
-    regularisation_alpha: 1.9
     eta_max: 10000.0
     eta_min: 0.03
     shear_rate_floor: 0.001
@@ -63,6 +57,12 @@ physics:
     theta_upwind_factor: 0.5
     theta_initial: 1.2
     theta_inertia: 1.0
+    mu_infinity: 0.0
+    regularisation: barker_gray
+    regularisation_alpha: 1.9
+    nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
+    yield_smoothing: 0.01
   interface_params:
     thickness: 0.0015
     reinit_speed: null
@@ -80,8 +80,8 @@ physics:
     crosswind_factor: 0.1
     phase_floor: 0.05
     percolation:
-      law: thesis_K_of_omega
-      K: 2.0
+      law: thesis_linear
+      K: 1.25
       K_T: -2.4
       K_S: 7.9
       exponent: 1.5

@@ -1,0 +1,178 @@
+name: dem_silo_flat
+scene:
+  family: silo
+  regime: funnel
+  axisymmetric: false
+  geometry:
+    diameter: 0.1
+    cylinder_height: 0.13
+    hopper_half_angle: 90.0
+    outlet_width: 0.012
+    fill_level: 0.0995
+  mesh:
+    size: 0.003
+    wall_size: null
+    outlet_size: 0.001
+    surface_size: null
+    transition: 0.02
+    max_cells: 300000
+material:
+  density: 1413.0
+  diameter: 0.0018
+  fine_diameter: 0.001
+  coarse_diameter: 0.002
+  solid_fraction: 0.565
+  mixture_diameter: true
+  friction: 0.5
+  theta_star: 12.0
+  eta0: 4.0
+  k0: 4.0
+  slip_ratio: 0.5
+  side_wall_friction: 0.4
+  side_wall_slip_speed: 0.001
+  air_density: 1.2
+  air_viscosity: 0.001
+  air_bulk_viscosity: 1.8e-05
+  air_relief_fraction: 0.05
+physics:
+  flow: true
+  temperature: false
+  fluidity: true
+  interface: true
+  segregation: true
+  gravity: 9.81
+  coriolis: false
+  centrifugal: false
+  rheology:
+    law: nonlocal_fluidity
+    mu_s: 0.38
+    mu_2: 0.64
+    I_0: 0.279
+    mu_infinity: 0.0
+    regularisation: barker_gray
+    nonlocal_amplitude: 0.48
+    fluidity_mass: lumped
+    yield_smoothing: 0.01
+    interface_pressure_band: 2.0
+    regularisation_alpha: 1.9
+    eta_max: 10000.0
+    eta_min: 0.03
+    shear_rate_floor: 0.001
+    theta_min: 0.05
+    pressure_floor: null
+    theta_upwind_factor: 0.5
+    theta_initial: 1.2
+    theta_inertia: 1.0
+  interface_params:
+    thickness: 0.0015
+    reinit_speed: null
+    reinit_speed_min: 0.0025
+    normal_regularisation: 0.001
+    escape_speed: null
+  segregation_params:
+    omega0: 0.2
+    diffusivity: 0.0
+    shear_diffusion: 0.0
+    upwind_factor: 0.5
+    stabilisation: streamline_diffusion
+    interface_transport: volume
+    shock_capturing: 0.0
+    crosswind_factor: 0.1
+    phase_floor: 0.05
+    percolation:
+      law: thesis_K_of_omega
+      K: 2.0
+      K_T: -2.4
+      K_S: 7.9
+      exponent: 1.5
+      A: 0.7
+      k: 1.2
+      m: 3.0
+      void_fraction: 0.4
+      A_b: -8.0
+      C_S: 0.26
+      B: 0.3744
+      C: 0.2712
+      E: 2.0957
+      concentration: one_minus_omega
+operation:
+  rotation_speed: 0.3
+  frame: tumbler
+  outlet_mode: free
+  outlet_rate: 2.2e-05
+  planar_depth: 0.005
+  beverloo_C: 0.58
+  beverloo_k: 1.5
+  outlet_profile_exponent: 8.0
+  outlet_ramp: 0.5
+  stages:
+  - discharge
+  fill_rate: null
+  fill_width: null
+  fill_centre: 0.0
+  fill_omega: null
+  rest_time: 1.0
+  stop_fraction: 1.0
+  stop_when_sampled: false
+  stall_fraction: 0.02
+  stall_window: 1.0
+time:
+  end_time: 12.0
+  dt_initial: 0.00025
+  dt_min: 1.0e-06
+  dt_max: 0.1
+  cfl: null
+  growth: 1.25
+  cut: 0.5
+  target_iterations: 6
+  error_tolerance: null
+output:
+  directory: null
+  interval: 0.1
+  fields:
+  - u
+  - p
+  - fluidity
+  - phi
+  - eta
+  - shear_rate
+  - inertial_number
+  - omega
+  - fines
+  - mean_diameter
+  checkpoint_steps: 50
+  checkpoint_minutes: 10.0
+  samples_mode: equal_mass
+  samples: 18
+  sample_volume: 5.5e-05
+  data: null
+  profile_fractions:
+  - 0.2
+  - 0.5
+  - 0.8
+solver:
+  quadrature_degree: 4
+  coupling: split
+  flow_element: taylor_hood
+  pspg_scale: 1.0
+  nitsche_penalty: 1000.0
+  nitsche_viscosity: granular
+  max_speed: null
+  max_acceleration: 20000.0
+  theta_floor: -0.5
+  fraction_tolerance: 0.05
+  fines_volume_bound: 0.5
+  predictor: true
+  min_iterations: 1
+  viscosity_derivative: 1.0
+  air_relief_lagged: true
+  reuse_factorisation: false
+  refactor_iterations: 3
+  krylov_max_iterations: 30
+  krylov_rtol: 0.0001
+  max_iterations: 25
+  divergence_tolerance: 100.0
+  atol: 1.0e-06
+  rtol: 1.0e-06
+  update_tolerance: 1.0e-10
+  petsc_options: {}
