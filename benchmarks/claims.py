@@ -17,6 +17,7 @@ import math
 import shutil
 import sys
 import tempfile
+import textwrap
 from pathlib import Path
 
 from _results import OUT, ROOT, read_csv, run_granflow
@@ -75,12 +76,12 @@ def trust_table() -> str:
     ]
     steep = drum["dynamic_angle_deg"] - drum["dem_dynamic_angle_deg"]
     slow = 1 - drum["surface_speed"] / drum["dem_surface_speed"]
-    text = (f"\nFitted: the silo's segregation constant K (on these DEM samples). From the literature: every "
+    text = (f"Fitted: the silo's segregation constant K (on these DEM samples). From the literature: every "
             f"flow constant, and the thesis's and Trewhela et al.'s closures. The drum's angle is {steep:.0f}° "
             f"steep (the side-wall friction it is given is the DEM's contact value) and its surface "
             f"{100 * slow:.0f} % slow (the DEM's surface layer dilates; granflow's grains do not). No closure "
             f"yet brings the outlet curve to the DEM seeds' agreement ({replicate:.3f}).\n")
-    return "\n".join(rows) + "\n" + text
+    return "\n".join(rows) + "\n\n" + textwrap.fill(text.strip(), 110, break_on_hyphens=False) + "\n"
 
 
 def regenerate(readme: Path) -> None:

@@ -84,6 +84,7 @@ output: {interval: 0.1, samples_mode: equal_mass, samples: 6}
 """
 
 
+@pytest.mark.slow
 def test_fill_rest_discharge_end_to_end(tmp_path):
     """An empty planar silo filled from its feed, at rest, then discharged through its free orifice: every
     stage in steps.csv and summary.json, a step ending on each stage's end, the feed's granular and fines

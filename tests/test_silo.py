@@ -312,6 +312,7 @@ def test_compare_nrmse(tmp_path):
     assert bad.returncode == 2 and "source" in bad.stderr
 
 
+@pytest.mark.slow
 def test_fit_recovers_a_known_constant(tmp_path):
     """granflow fit on a synthetic outlet curve made by the same case at K = 2 recovers K within 2 %
     (the issue's bar; the search stops at 0.5 % of the interval [1, 4], 0.75 % of K) and writes fit.json and
@@ -365,6 +366,7 @@ def test_fit_refuses_a_constant_its_law_does_not_read_and_bounds_it_cannot_resol
     assert not (tmp_path / "fit").exists()
 
 
+@pytest.mark.slow
 def test_fit_stops_at_sigterm_and_the_same_command_continues_it(tmp_path):
     """SIGTERM during the second trial: that trial ends at its step with a checkpoint, the fit exits 143 with
     fit.json marked incomplete; the same command replays trial 1, resumes trial 2 and goes on. A search
