@@ -11,10 +11,10 @@ import difflib
 import hashlib
 import json
 import math
+import re
+import reprlib
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional
-
-import re
 
 import yaml
 
@@ -22,6 +22,7 @@ from . import outlet_modes, rheology_laws, schema
 from .geometry import MIN_CELLS, cell_estimate, scene_outline
 from .geometry import family as geometry_family
 from .measured import read_columns
+from .petsc_options import rejected      # its petsc4py is loaded only for a case that sets options
 from .schema import Param
 
 
@@ -429,7 +430,6 @@ def _check_family_keys(source: str, prefix: str, raw: Any, table: Dict[str, Any]
 
 def _short(value: Any) -> str:
     """A bounded repr for messages (a huge value must not be printed whole)."""
-    import reprlib
     r = reprlib.Repr()
     r.maxstring, r.maxother, r.maxlevel, r.maxdict, r.maxlist = 60, 60, 2, 4, 4
     return r.repr(value)
@@ -637,7 +637,6 @@ def _check_petsc_options(case: CaseDraft, fail) -> None:
                  + ", ".join(schema.PETSC_OPTION_PREFIXES) + " (without the leading '-'); PETSc would ignore "
                  "it silently")
     if case.solver.petsc_options:
-        from .petsc_options import rejected      # petsc4py: loaded only for a case that sets PETSc options
         for key, message in rejected(case.solver.petsc_options).items():
             fail(f"solver.petsc_options.{key}", f"PETSc rejects the value {case.solver.petsc_options[key]!r}: "
                  f"{message}")

@@ -7,18 +7,28 @@ string); the rest of granflow calls these functions, written in the newest relea
 from __future__ import annotations
 
 import functools
+import glob
 import inspect
+import os
+import shutil
+import sys
+from pathlib import Path
 from typing import Sequence
 
+import dolfinx
 import numpy as np
+import petsc4py
 import ufl
 from dolfinx import fem
 from dolfinx import mesh as dmesh
 import dolfinx.fem.petsc as fem_petsc
 from dolfinx.fem import assemble as csr_assembly
+from mpi4py import MPI
 from petsc4py import PETSc
 
+from . import __version__
 from .gmsh_api import module
+from .native import loaded_library
 
 # 0.7 on: elements are basix.ufl's and spaces come from fem.functionspace (0.5: ufl's elements, FunctionSpace)
 BASIX_ELEMENTS = hasattr(fem, "functionspace")
@@ -133,12 +143,6 @@ def petsc_function(name: str):
     """A function of the PETSc library this process loaded, by its C name (for what petsc4py does not wrap:
     SNESSetLagPreconditioner, PetscOptionsUsed); None where it cannot be found. The library is the one
     petsc4py mapped (found in /proc/self/maps: Debian's under PETSC_DIR, the PyPI wheel's inside its package)."""
-    import glob
-    import os
-
-    import petsc4py
-
-    from .native import loaded_library
     config = petsc4py.get_config()
     lib_dir, arch = config.get("PETSC_DIR", ""), config.get("PETSC_ARCH", "")
     also = glob.glob(os.path.join(lib_dir, arch, "lib", "libpetsc*.so*")) + \
@@ -241,12 +245,6 @@ def mpirun(ranks: int):
     """The command prefix that starts `ranks` processes on the MPI this mpi4py runs on (Debian's Open MPI, or
     the PyPI stack's MPICH, whose mpirun is in the venv beside the interpreter), one BLAS thread each;
     None where there is no mpirun."""
-    import os
-    import shutil
-    import sys
-    from pathlib import Path
-
-    from mpi4py import MPI
     beside = Path(sys.executable).parent / "mpirun"
     exe = str(beside) if beside.exists() else shutil.which("mpirun")
     if exe is None:
@@ -264,7 +262,6 @@ LAUNCHER_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE")
 def under_launcher() -> bool:
     """This process was started by mpirun (even -n 1): its terminal, if it has one, is the launcher's pty,
     whatever mpirun's own output goes to (a redirected log too)."""
-    import os
     return any(v in os.environ for v in LAUNCHER_VARIABLES)
 
 
@@ -274,15 +271,11 @@ RELEASES = ("0.5", "0.9", "0.11")
 
 
 def release() -> str:
-    import dolfinx
     return ".".join(dolfinx.__version__.split(".")[:2])
 
 
 def stack() -> str:
     """One line naming the installed stack (install.sh prints it; summary.json keeps it)."""
-    import dolfinx
-
-    from . import __version__
     gmsh = module()
     petsc = ".".join(str(v) for v in PETSc.Sys.getVersion())
     return f"dolfinx {dolfinx.__version__} | PETSc {petsc} | gmsh {gmsh.__version__} | granflow {__version__}"
@@ -290,7 +283,6 @@ def stack() -> str:
 
 def main() -> int:
     """`python -m granflow.fenicsx`: print the stack; exit 2 where dolfinx is not a supported release."""
-    import sys
     line, found = stack(), release()
     if found not in RELEASES:
         print(f"install.sh: {line}: dolfinx {found} is not a release granflow supports "

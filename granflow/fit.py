@@ -25,10 +25,11 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from .case import CaseError, check_mesh_size, load_case
+from .case import CaseError, ReadRecord, check_mesh_size, load_case
 from .geometry import build_mesh
 from .output import json_text
 from .disk import replace_text, writing
+from .schema import param_at
 
 FAILED_SCORE = 10.0          # NRMSE given to a failed or non-overlapping trial (a real curve scores < 1)
 # what makes a fit the same fit (a rerun into its folder continues it; other inputs are refused)
@@ -74,8 +75,6 @@ def check_resolution(lo: float, hi: float, xtol: float) -> None:
 def law_selector(key: str):
     """(the dotted key of the law choice whose section holds `key`, its choices), or None for a key outside
     every law's section (schema: a section with a `law` key; the innermost one)."""
-    from .schema import param_at
-
     parts, found = key.split("."), None
     for i in range(1, len(parts)):
         if parts[-1] == "law":
@@ -89,7 +88,6 @@ def law_selector(key: str):
 
 def keys_read(case, scene) -> set:
     """The case keys the model of `case` reads when it is built and set to its initial state."""
-    from .case import ReadRecord
     from .physics.model import Model
 
     record = ReadRecord(case)

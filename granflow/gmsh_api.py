@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import inspect
 import signal
+import sys
 
 
 def _sigint():
@@ -29,7 +30,6 @@ def module():
     """gmsh, imported without its module's `signal.signal(SIGINT, SIG_DFL)` taking effect: that request is
     answered with the handler in place and changes nothing (setting it and putting it back after the import
     would leave a moment in which a Ctrl-C delivered to any thread, an MPI or BLAS one too, kills at once)."""
-    import sys
     if "gmsh" in sys.modules:
         return sys.modules["gmsh"]
     real = signal.signal

@@ -26,6 +26,7 @@ from .filling import Feed
 from .output.summary import StepLog, machine, write_summary
 from .physics.model import Model
 from .physics.segregation import omega_expression
+from .coupling import SplitSolver
 from .solver import NonlinearSolver
 from .measures import StateMeasures
 from .monitors import (Checkpoints, Conservation, Eta, FieldOutput, Monitor, Progress, StepRecord, StepRow,
@@ -65,7 +66,6 @@ class Run:
         self.model = model if model is not None else Model(case, build_mesh(case, comm, mesh_cache))
         self.scene = self.model.scene
         if case.solver.coupling == "split" and "fines" in self.model.fields and len(self.model.fields) > 1:
-            from .coupling import SplitSolver
             self.solver = SplitSolver(self.model, case)
         else:
             self.solver = NonlinearSolver(self.model, case)

@@ -3,6 +3,7 @@ or GMRES on the step's last LU factors (solver.reuse_factorisation), every PETSc
 the case (solver.petsc_options)."""
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 from typing import Dict, Optional
 
@@ -31,7 +32,6 @@ REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstan
 def _set_lag_preconditioner(snes, lag: int) -> None:
     """SNESSetLagPreconditioner: SNES sets the PC's reuse flag from it after each Jacobian evaluation
     (-2: refactor this once, -1: keep the factors)."""
-    import ctypes
     f = fenicsx.petsc_function("SNESSetLagPreconditioner")
     if f is None:
         raise RuntimeError("solver.reuse_factorisation: SNESSetLagPreconditioner not found in the PETSc library")
@@ -190,7 +190,6 @@ class NonlinearSolver:
         used = fenicsx.petsc_function("PetscOptionsUsed")
         if used is None:
             return []
-        import ctypes
         flag = ctypes.c_int(0)
         unused = []
         for full, key in self._user_options.items():

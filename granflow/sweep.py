@@ -19,6 +19,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -252,8 +253,6 @@ def run_members(members: List[Member], jobs: int = 1) -> int:
     """Runs the members (jobs at a time), a line per member as it ends: how many are done, its status and
     wall time, and an estimate of the time left from the mean wall time so far. SIGINT or SIGTERM stops
     them (Members); returns that signal, 0 if none came."""
-    import time
-
     from .monitors import StopSignal
 
     runs = Members()

@@ -5,6 +5,7 @@ hash of the scene section, so a run reuses a mesh whose scene parameters are unc
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -155,8 +156,6 @@ def _file_curves(model) -> Dict[str, list]:
 def load_msh(path: Path, comm) -> tuple:
     """Read a .msh on rank 0 with gmsh and distribute it (one path on every release: 0.5.2's read_from_msh is
     broken)."""
-    import contextlib
-
     from .. import fenicsx
 
     with session() if comm.rank == 0 else contextlib.nullcontext(module()) as gmsh:

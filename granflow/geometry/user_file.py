@@ -13,6 +13,7 @@ allowed; the case turns it into a CaseError on scene.geometry.file before anythi
 from __future__ import annotations
 
 import math
+import tempfile
 from functools import lru_cache
 from pathlib import Path
 from typing import Dict, List, Tuple
@@ -99,7 +100,6 @@ def open_in_gmsh(gmsh, path: str) -> None:
     if text.endswith(b"\n"):
         gmsh.open(path)
         return
-    import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         copy = Path(tmp) / Path(path).name
         copy.write_bytes(text + b"\n")
