@@ -422,6 +422,17 @@ SOLVER: Dict[str, Any] = {
                            "then linear in the step's unknowns; false: decided by the new phi inside Newton",
                            source="benchmarks/speed.py --full: the drum's revolution in 3904 Newton iterations "
                                   "against 4720 (docs/validation.md#speed)"),
+    "linear_solver": S("direct", "how each Newton system is solved: direct, one LU of the whole system (MUMPS); "
+                       "fieldsplit, FGMRES with a block preconditioner over the fields (block_preconditioner.py: "
+                       "a Schur factorisation of the flow block with ILU on the velocity and the 1/eta-weighted "
+                       "pressure mass matrix, ILU on each scalar field, one Gauss-Seidel sweep)",
+                       choices=["direct", "fieldsplit"],
+                       source="direct: the measured default of every shipped case (docs/validation.md#speed); "
+                              "fieldsplit: benchmarks/krylov.py"),
+    "fieldsplit_rtol": F(1e-5, "-", "fieldsplit: FGMRES's tolerance on the residual, relative to its start (an "
+                         "inexact Newton step)", gt=0, lt=1),
+    "fieldsplit_max_iterations": I(200, "-", "fieldsplit: FGMRES iterations at most (one restart cycle); an "
+                                   "unconverged solve's direction still goes to the line search", gt=0),
     "reuse_factorisation": B(False, "Newton-Krylov: each Newton system is solved by GMRES preconditioned with the "
                              "LU factorisation of the step's first iteration, kept over the step's iterations and "
                              "refactored when GMRES needed more than solver.refactor_iterations (false: a new LU "

@@ -13,7 +13,8 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from . import fenicsx
+from . import block_preconditioner, fenicsx
+from .block_preconditioner import BlockPreconditioner
 
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -140,6 +141,9 @@ class NonlinearSolver:
                            "ksp_max_it": case.solver.krylov_max_iterations,
                            "ksp_gmres_restart": case.solver.krylov_max_iterations,
                            "snes_max_linear_solve_fail": case.solver.max_iterations + 1})
+        self.krylov = case.solver.linear_solver == "fieldsplit"
+        if self.krylov:         # FGMRES with the fields' block preconditioner (block_preconditioner.py)
+            merged.update(block_preconditioner.options(model, case))
         self.refactor_iterations = case.solver.refactor_iterations
         self._refactor = True
         self.factorisations = 0
@@ -170,6 +174,7 @@ class NonlinearSolver:
         self._field_blocks = [(model.owned_dofs(f), field_scale[f]) for f in model.fields]
         self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
+        self.blocks = BlockPreconditioner(model, self.snes.getKSP(), self.jacobian.mat) if self.krylov else None
         self.options = merged
         self.divergence_test = True            # off: only max_iterations ends a non-converging Newton
         self._prefix = prefix
@@ -204,6 +209,8 @@ class NonlinearSolver:
         for key in self._option_keys:
             opts.delValue(key)
         self._option_keys = []
+        if self.blocks is not None:
+            self.blocks.close()
         self.snes.destroy()
 
     def _converged(self, snes, it, norms):
@@ -274,6 +281,9 @@ class NonlinearSolver:
     def _jacobian(self, snes, x, A, P):
         # SNES evaluates the residual at x first: w (and its iterate copy) already hold x
         self.jacobian.assemble()
+        if self.blocks is not None:             # its Schur complement's preconditioner from this Jacobian
+            self.blocks.update()
+            return
         refactor = self._refactor or not self.reuse
         if self.reuse:          # read by SNES right after this callback returns
             _set_lag_preconditioner(snes, -2 if refactor else -1)

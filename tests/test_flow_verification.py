@@ -353,10 +353,10 @@ def mms_sources(ctx, slip):
         + (1.0 / (mat["friction"] * sc.density * sc.gravity * sc.velocity)) * F_t
 
 
-def solve_mms(n, slip, element="taylor_hood"):
+def solve_mms(n, slip, element="taylor_hood", **solver):
     case = tumbler_case(physics={"interface": False, "gravity": 0.1, "rheology": MMS_RHEOLOGY},
                         operation={"rotation_speed": 0.0}, material=MMS_MATERIAL,
-                        solver={"quadrature_degree": 6, "flow_element": element})
+                        solver={"quadrature_degree": 6, "flow_element": element, **solver})
     scene = rectangle_scene(n, n, diagonal="right")     # no symmetry: no superconvergence of p
     model = Model(case, scene, extra=lambda ctx: mms_sources(ctx, slip))
     x = ufl.SpatialCoordinate(scene.mesh)

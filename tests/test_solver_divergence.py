@@ -5,6 +5,8 @@ residual exceeds divtol times its first one, or times atol's where the first one
 that grows less, as accepted steps' do (within two orders there), keeps Newton iterating."""
 import json
 
+import pytest
+
 from petsc4py import PETSc
 
 from conftest import CASES, run_cli
@@ -70,6 +72,7 @@ def test_careful_newton_has_no_divergence_test_and_restores_the_case_s_line_sear
     solver.close()
 
 
+@pytest.mark.slow
 def test_a_step_failed_at_dt_min_is_retried_carefully(tmp_path):
     """End to end, a hard case: the drum case's full Newton step (line search basic) and divergence test at
     3 rad/s on a coarse mesh (Fr = Omega^2 R/g = 0.092, the thesis's fastest drum) failed at every step size
