@@ -38,7 +38,9 @@ SILO_25K = ["scene.mesh.size=0.001", "time.end_time=0.5"]
 RUNS = {
     "drum.yaml, one revolution (20.9 s)": ("drum.yaml", ["time.end_time=20.94"], 1, ("debian12", "debian13")),
     "sdc.yaml, its 60 s": ("sdc.yaml", [], 1, ("debian12", "debian13")),
-    "dem_silo_flat.yaml, its discharge (12 s)": ("dem_silo_flat.yaml", [], 1, ("debian12", "debian13")),
+    "dem_silo_flat.yaml with the thesis's closure (its default then), its discharge (12 s)":
+        ("dem_silo_flat.yaml", ["physics.segregation_params.percolation.law=thesis_K_of_omega"], 1,
+         ("debian12", "debian13")),
     "drum 1.5 mm (32k cells), 1 s, serial": ("drum.yaml", DRUM_32K, 1, ("debian12", "debian13", "pypi")),
     "drum 1.5 mm (32k cells), 1 s, mpirun -n 2": ("drum.yaml", DRUM_32K, 2, ("debian12", "debian13", "pypi")),
     "drum 1.5 mm (32k cells), 1 s, mpirun -n 2, PT-SCOTCH ordering": ("drum.yaml", DRUM_32K + PTSCOTCH, 2,
