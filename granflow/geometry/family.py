@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any, Callable, Dict, Optional
 
 from ..param import Param
+from ..registry import Registry
 from .shapes import Outline
 
 Fail = Callable[[str, str], None]            # fail(key, message): refuse the case
@@ -55,15 +56,6 @@ class TumblerFamily(SceneFamily):
                     fail(f"physics.{key}", "a tumbler frame's force; operation.frame lab is inertial: remove it")
 
 
-FAMILIES: Dict[str, SceneFamily] = {}
-
-
-def register(family: SceneFamily) -> SceneFamily:
-    if family.name in FAMILIES:
-        raise ValueError(f"two scene families named {family.name!r}")
-    FAMILIES[family.name] = family
-    return family
-
-
-def family(name: str) -> SceneFamily:
-    return FAMILIES[name]
+FAMILIES: Registry[SceneFamily] = Registry("scene families")
+register = FAMILIES.register
+family = FAMILIES.__getitem__

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from typing import Callable, Dict
+from typing import Callable
+
+from ..registry import Registry
 
 OUTLET_KEYS = ("outlet_rate", "beverloo_C", "beverloo_k")
 
@@ -32,18 +34,9 @@ class OutletMode:
         """Refuse a silo case the mode cannot run (fail(key, message)); nothing by default."""
 
 
-MODES: Dict[str, OutletMode] = {}
-
-
-def register(mode: OutletMode) -> OutletMode:
-    if mode.name in MODES:
-        raise ValueError(f"two outlet modes named {mode.name!r}")
-    MODES[mode.name] = mode
-    return mode
-
-
-def mode(name: str) -> OutletMode:
-    return MODES[name]
+MODES: Registry[OutletMode] = Registry("outlet modes")
+register = MODES.register
+mode = MODES.__getitem__
 
 
 def of(case) -> OutletMode:

@@ -15,6 +15,7 @@ import pkgutil
 from typing import Callable, Dict, Optional
 
 from ..param import Param
+from ..registry import Registry
 
 
 class RheologyLaw:
@@ -41,18 +42,9 @@ class RheologyLaw:
         return case.physics.rheology.mu_s
 
 
-LAWS: Dict[str, RheologyLaw] = {}
-
-
-def register(law: RheologyLaw) -> RheologyLaw:
-    if law.name in LAWS:
-        raise ValueError(f"two rheology laws named {law.name!r}")
-    LAWS[law.name] = law
-    return law
-
-
-def law(name: str) -> RheologyLaw:
-    return LAWS[name]
+LAWS: Registry[RheologyLaw] = Registry("rheology laws")
+register = LAWS.register
+law = LAWS.__getitem__
 
 
 BLOCK_FIELDS = {"temperature": "granular temperature", "fluidity": "granular fluidity"}
