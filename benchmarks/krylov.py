@@ -5,7 +5,9 @@ iteration; 18 steps at the case's time step) on meshes from 348 cells up, each w
 - direct: one MUMPS LU of the whole system per Newton iteration (the default);
 - fieldsplit: FGMRES with block_preconditioner.py's preconditioner, the velocity block by ILU (its default);
 - fieldsplit, amg: the same with one BoomerAMG V-cycle on the velocity block;
-and, on one mesh, the fieldsplit path against the viscosity contrast (physics.rheology.eta_max).
+on the first mesh, the fieldsplit path with its velocity block, then its flow block, solved exactly (what
+each part of the preconditioner costs in iterations); and, on one mesh, the fieldsplit path against the
+viscosity contrast (physics.rheology.eta_max).
 Reports cells, dofs, steps, Newton iterations, FGMRES iterations per Newton iteration, wall and CPU time,
 and the last output's fields against the direct run's (max |a - b| / max |a| over u, p, theta, phi).
 Writes results/krylov.{csv,json,png}; run folders in results/krylov/.
@@ -26,6 +28,11 @@ BASE = ["time.end_time=0.2", "scene.mesh.surface_size=null", "solver.flow_elemen
 PATHS = {"direct": [], "fieldsplit": ["solver.linear_solver=fieldsplit"],
          "fieldsplit, amg": ["solver.linear_solver=fieldsplit",
                              "solver.petsc_options.fieldsplit_flow_fieldsplit_u_pc_type=hypre"]}
+# what the preconditioner's parts are worth, on the first mesh: each part exact in turn
+PARTS = {"fieldsplit, velocity block exact": ["solver.linear_solver=fieldsplit",
+                                              "solver.petsc_options.fieldsplit_flow_fieldsplit_u_pc_type=lu"],
+         "fieldsplit, flow block exact": ["solver.linear_solver=fieldsplit",
+                                          "solver.petsc_options.fieldsplit_flow_pc_type=lu"]}
 CONTRAST = [1e3, 1e4, 1e5, 1e6]        # eta_max / Pa s, eta_min the law's 1 Pa s: the contrast eta_max/eta_min
 
 
@@ -75,6 +82,12 @@ def main():
             folder = run(f"{label.replace(', ', '_')}_{size:g}", [f"scene.mesh.size={size}"] + sets, a.collect)
             rows.append(row(label, size, folder, reference))
             reference = reference or folder
+    size = a.sizes[0]
+    reference = OUT / "krylov" / f"direct_{size:g}"
+    for label, sets in PARTS.items():
+        folder = run(f"{label.replace(', ', '_').replace(' ', '_')}_{size:g}", [f"scene.mesh.size={size}"] + sets,
+                     a.collect)
+        rows.append(row(label, size, folder, reference))
     for eta_max in CONTRAST:
         sets = [f"scene.mesh.size={a.contrast_size}", f"physics.rheology.eta_max={eta_max:g}"]
         reference = run(f"direct_eta_max_{eta_max:g}", sets, a.collect)
@@ -82,7 +95,7 @@ def main():
         rows.append(dict(row("direct", a.contrast_size, reference, None), eta_max=eta_max))
         rows.append(dict(row("fieldsplit", a.contrast_size, folder, reference), eta_max=eta_max))
     write_table("krylov", rows)
-    mesh_rows = [r for r in rows if "eta_max" not in r]
+    mesh_rows = [r for r in rows if "eta_max" not in r and r["path"] in PATHS]
     plot_series("krylov", [(label, [r["cells"] for r in mesh_rows if r["path"] == label],
                             [r["krylov_per_newton"] for r in mesh_rows if r["path"] == label], "o-")
                            for label in PATHS if label != "direct"],
