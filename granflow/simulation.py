@@ -7,6 +7,7 @@ with a message naming the failure, keeps its last good checkpoint, and returns a
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time as wallclock
 from pathlib import Path
@@ -32,7 +33,7 @@ from .measures import StateMeasures
 from .monitors import (Checkpoints, Conservation, Eta, FieldOutput, Monitor, Progress, StepRecord, StepRow,
                        StepStatistics, StopSignal, UnreadOptions)
 from .stepper import TimeStepper
-from .timestepping import StepController, StepFailure, finished
+from .timestepping import StepController, StepFailure, StepInterrupted, finished
 
 
 def output_expressions(model, names):
@@ -119,6 +120,7 @@ class Run:
                              m.mesh, output_expressions(m, case.output.fields), case.output.fields)
         monitors = self._monitors(stepper, state, steplog, writer)
         signals = next(monitor for monitor in monitors if isinstance(monitor, StopSignal))
+        stepper.interrupted = signals.any_received
         status, stop_reason, message, write_error = self._loop(stepper, monitors, signals)
         if write_error is None:
             try:
@@ -235,6 +237,9 @@ class Run:
         except StepFailure as exc:
             m.w.x.array[:] = m.w_n.x.array
             return "failed", "failed", self._failure_message(exc, stepper), None
+        except StepInterrupted as exc:
+            m.w.x.array[:] = m.w_n.x.array
+            return "interrupted", "interrupted", f"interrupted by {signal.Signals(signals.shared).name} {exc}", None
         except FloatingPointError as exc:
             return "failed", "failed", str(exc), None
         except WriteError as exc:

@@ -20,7 +20,7 @@ from typing import Callable, Dict, Optional
 import numpy as np
 from mpi4py import MPI
 
-from .timestepping import StepController, StepFailure, bdf_order
+from .timestepping import StepController, StepFailure, StepInterrupted, bdf_order
 
 
 class LocalError:
@@ -93,6 +93,8 @@ class TimeStepper:
         self.careful = False          # the step's last resort at dt_min is in use (NonlinearSolver.set_careful)
         # the rejected attempts by kind (SNES's reason, inadmissible, inaccurate): attempts and their iterations
         self.rejections: Dict[str, Dict[str, int]] = {}
+        # asked after each rejected attempt (every rank together): a signal ends the retries at once
+        self.interrupted: Callable[[], int] = lambda: 0
 
     def restore(self, state: Dict[str, object]) -> None:
         """Continue from a checkpoint's counters (the states w_n, w_nm1 are restored by the caller)."""
@@ -181,6 +183,9 @@ class TimeStepper:
             if result.step_independent:
                 self.log(failed)
                 raise StepFailure(f"the step failed for a reason a smaller step cannot mend, at dt = {dt:.3g} s")
+            if self.interrupted():
+                self.log(f"{failed}: not retried, the run was interrupted")
+                raise StepInterrupted(f"while the step from t = {self.t:.6g} s was being retried")
             if not result.converged and ctl.at_dt_min(dt) and not self.careful:
                 self.careful = True                   # the last resort: the same step, Newton damped and let run
                 self.solver.set_careful(True)

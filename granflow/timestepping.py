@@ -14,6 +14,10 @@ class StepFailure(RuntimeError):
     """A step failed at dt_min: the run stops (with its last good checkpoint kept)."""
 
 
+class StepInterrupted(RuntimeError):
+    """A signal came while a step was being retried: the run stops at its last accepted step."""
+
+
 @dataclass
 class StepController:
     dt: float

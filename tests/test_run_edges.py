@@ -102,6 +102,35 @@ def test_ctrl_c_ends_the_step_cleanly_and_the_run_resumes(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 
 
+def test_a_signal_during_retried_steps_stops_the_run_at_once(tmp_path):
+    """SIGTERM while a step is being retried (Newton allowed one iteration to a tolerance it cannot reach,
+    dt_min 1e-30: ~100 halvings before the run would fail) ends the retries at the next attempt: exit 143,
+    status interrupted, the last accepted state (t = 0) checkpointed; without it the run went on halving to
+    dt_min and failed."""
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "retrying"
+    cmd = [sys.executable, "-m", "granflow.cli", "run", str(CASES / "drum.yaml"), "--out", str(out), "--quiet",
+           "--set", "time.end_time=1", "--set", "scene.mesh.size=0.015", "--set", "scene.mesh.surface_size=null",
+           "--set", "solver.max_iterations=1", "--set", "solver.atol=1e-14", "--set", "solver.rtol=1e-14",
+           "--set", "time.dt_min=1e-30"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    log = out / "run.log"
+    deadline = time.time() + 300
+    while time.time() < deadline and not (log.is_file() and "retrying smaller" in log.read_text()):
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+    text = log.read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and "being retried" in summary["message"], summary["message"]
+    assert summary["steps"] == 0 and summary["rejected_steps"] < 90
+    assert "not retried, the run was interrupted" in text and (out / "checkpoint" / "state.json").is_file()
+
+
 def test_a_run_killed_by_sigkill_keeps_its_fields_and_resumes_to_every_output(tmp_path):
     """SIGKILL gives the run no chance to close anything: every output written before the kill stays
     readable (the field file is closed between outputs), and the resumed run ends with the whole series.
