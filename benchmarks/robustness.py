@@ -6,7 +6,11 @@ on the case's own mesh, and tabulates how the solver fared: status, steps, rejec
 iterations per step, wall time. Writes results/robustness.{csv,json}; run folders in results/robustness/.
 
     .venv/bin/python benchmarks/robustness.py [--laws mu_I nonlocal_fluidity] [--cases drum silo_mass]
-        [--window 1.0 | --full] [--element equal_order] [--drum-solver case] [--collect]
+        [--window 1.0 | --full] [--element equal_order] [--drum-solver case] [--speed 4] [--newton newtontr]
+        [--set KEY=VALUE --label NAME] [--collect]
+
+--speed X runs the tumblers at X times their case's rotation speed; --newton TYPE with that SNES type
+(results/robustness_speed<X>_<type>.{csv,json}).
 
 --element equal_order runs the windows with solver.flow_element: equal_order instead (results/
 robustness_equal_order.{csv,json}, run folders results/robustness/<case>_<law>_equal_order).
@@ -27,6 +31,7 @@ from typing import Optional
 
 from _results import (DEM_SILO_CASE, DEM_SILO_STEPS_BEFORE, OUT, RELIEF_FROM_NEW_PHI, ROOT, TUMBLER_SOLVER_BEFORE,
                       TUMBLER_SOLVER_CASES, WALL_PENALTY_ON_MIXTURE, run_granflow, write_table)
+from granflow.case import load_case
 
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.yaml"))
 
@@ -55,6 +60,11 @@ def main():
                     help="the drum's and sdc's solver: the one before their cases' (default: the tables were made "
                          "with it, _results.TUMBLER_SOLVER_BEFORE) or the cases' own "
                          "(results/robustness_drum_case_solver)")
+    ap.add_argument("--speed", type=float, default=1.0,
+                    help="tumblers: this multiple of the case's operation.rotation_speed (table robustness_speed<X>)")
+    ap.add_argument("--newton", help="the SNES type instead of newtonls, e.g. newtontr (table suffix _<type>)")
+    ap.add_argument("--set", action="append", default=[], dest="extra", help="KEY=VALUE for every run")
+    ap.add_argument("--label", help="a table suffix naming what --set changes")
     a = ap.parse_args()
     if a.element and a.full:
         ap.error("--element: windows only")
@@ -62,6 +72,8 @@ def main():
     suffix = "_full" if a.full else (f"_{a.element}" if a.element else "")
     if a.drum_solver == "case":
         suffix += "_drum_case_solver"
+    suffix += (f"_speed{a.speed:g}" if a.speed != 1.0 else "") + (f"_{a.newton}" if a.newton else "") \
+        + (f"_{a.label}" if a.label else "")
     pin = TUMBLER_SOLVER_BEFORE if a.drum_solver == "before" else []
     rows = []
     for name in a.cases:
@@ -75,13 +87,20 @@ def main():
                     + (DEM_SILO_STEPS_BEFORE if name == DEM_SILO_CASE else [])
                 if a.element:
                     sets.append(f"solver.flow_element={a.element}")
+                if a.speed != 1.0:
+                    omega = load_case(ROOT / "cases" / f"{name}.yaml").operation.rotation_speed
+                    sets.append(f"operation.rotation_speed={a.speed * omega:g}")
+                if a.newton:
+                    sets.append(f"solver.petsc_options.snes_type={a.newton}")
+                sets += a.extra
                 run_granflow(ROOT / "cases" / f"{name}.yaml", folder, sets, quiet=False, silent=True)
             summary_file = folder / "summary.json"
             if not summary_file.exists():
                 rows.append({"case": name, "law": law, "status": "no summary"})
                 continue
             s = json.loads(summary_file.read_text())
-            rows.append({"case": name, "law": law, "status": s["status"], "window_s": s["end_time"],
+            rows.append({"case": name, "law": law, "speed_factor": a.speed, "newton": a.newton or "newtonls",
+                         "status": s["status"], "window_s": s["end_time"],
                          "t_reached": s["time"],
                          "cells": s["cells"], "steps": s["steps"], "rejected_steps": s["rejected_steps"],
                          "newton_per_step": s["newton_iterations_per_step"]["mean"],
