@@ -14,7 +14,6 @@ import math
 import numpy as np
 import pytest
 from dolfinx import fem
-from mpi4py import MPI
 
 from granflow.physics.model import Model
 from granflow.simulation import Run

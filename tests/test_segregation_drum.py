@@ -4,7 +4,6 @@ surface loses fines and the core of the bed gains them (the radial core)."""
 import json
 import math
 
-import numpy as np
 import pytest
 
 from granflow.postprocess.fields import FieldSeries
