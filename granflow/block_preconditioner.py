@@ -6,9 +6,10 @@ system, preconditioned by its blocks made explicit to PETSc as index sets per fi
       S_p = A_pp - (L/U) int (1/eta) p q w dV,
   A_pp the Jacobian's own pressure block (the equal-order stabilisation, the tumblers' air relief) and the
   pressure mass matrix weighted by the mixture's 1/eta, reassembled with every Jacobian: the viscosity
-  contrast of a yielding bed in air (eta_a to eta_max, up to 1e8) is in it (Burstedde et al. 2009, Rudi et
-  al. 2015: the inverse-viscosity mass matrix is spectrally equivalent to the Schur complement of a
-  variable-viscosity Stokes problem). (L/U) is the continuity residual's scale (physics/flow.py);
+  contrast of a yielding bed in air (eta_a to eta_max, up to 1e8) is in it: "the widely used inverse
+  viscosity-weighted pressure mass matrix approximation of the Schur complement" of Stokes flow with
+  heterogeneous viscosity, against which Rudi, Stadler & Ghattas (arXiv:1607.03936, w-BFBT) measure theirs.
+  (L/U) is the continuity residual's scale (physics/flow.py);
 - each scalar field (theta, phi, fines, fluidity) by ILU of its own block (block Jacobi in parallel);
 - the blocks in one Gauss-Seidel sweep, flow first (PETSc's multiplicative fieldsplit).
 Each level is a PETSc options prefix (`fieldsplit_flow_...`, `fieldsplit_flow_fieldsplit_u_...`, ...) that a
@@ -57,8 +58,8 @@ def scalar_fields(model) -> List[str]:
 
 
 def _blocked(dofs: np.ndarray, size: int) -> bool:
-    """The sorted dofs come in runs of `size` consecutive indices starting at multiples of it... in the mixed
-    numbering: each node's components adjacent."""
+    """The sorted dofs come in runs of `size` consecutive indices: each node's components side by side in
+    the mixed numbering."""
     return dofs.size % size == 0 and bool(np.all(dofs.reshape(-1, size) - dofs.reshape(-1, size)[:, :1]
                                                == np.arange(size)))
 
