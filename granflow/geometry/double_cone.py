@@ -33,6 +33,15 @@ def outline(g, family: str) -> Outline:
     return shape
 
 
+# the keys both double cones have alike
+CYLINDER_DIAMETER = F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer")
+ENDS_AND_FILL = {
+    "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
+                 source="assumption (docs/scenes.md)"),
+    "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1, source="thesis table 3.2"),
+}
+
+
 class DoubleCone(TumblerFamily):
     mesh_size = 0.006
 
@@ -49,32 +58,26 @@ class DoubleCone(TumblerFamily):
 class SymmetricDoubleCone(DoubleCone):
     name = "sdc"
     params = {
-        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
+        "cylinder_diameter": CYLINDER_DIAMETER,
         "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
                              source="assumption (docs/scenes.md): gives ~1.86 L in 3D"),
         "cone_half_angle": F(45.0, "deg", "half-angle of both cones", gt=0, lt=90,
                              source="assumption (docs/scenes.md)"),
-        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
-                     source="assumption (docs/scenes.md)"),
-        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
-                           source="thesis table 3.2"),
+        **ENDS_AND_FILL,
     }
 
 
 class AsymmetricDoubleCone(DoubleCone):
     name = "adc"
     params = {
-        "cylinder_diameter": F(0.16, "m", "cylinder diameter", gt=0, source="thesis ch. 4 mixer"),
+        "cylinder_diameter": CYLINDER_DIAMETER,
         "cylinder_length": F(0.04, "m", "length of the cylindrical part", ge=0,
                              source="assumption (docs/scenes.md)"),
         "steep_cone_half_angle": F(20.0, "deg", "half-angle of the long, steep cone", gt=0, lt=90,
                                    source="assumption (docs/scenes.md): mass-flow hopper angle of ch. 4"),
         "short_cone_half_angle": F(45.0, "deg", "half-angle of the short cone", gt=0, lt=90,
                                    source="assumption (docs/scenes.md)"),
-        "opening": F(0.025, "m", "diameter of the cone ends (closed by a lid)", gt=0,
-                     source="assumption (docs/scenes.md)"),
-        "fill_fraction": F(0.35, "-", "filled fraction of the cross-section", gt=0, lt=1,
-                           source="thesis table 3.2"),
+        **ENDS_AND_FILL,
     }
 
 
