@@ -29,20 +29,29 @@ from . import fenicsx
 FLOW = ("u", "p")
 
 
+def has_flow(model) -> bool:
+    return all(f in model.fields for f in FLOW)
+
+
 def options(model, case) -> Dict[str, object]:
-    """The PETSc options of the Krylov path (under the solver's prefix)."""
+    """The PETSc options of the Krylov path (under the solver's prefix). A model without the flow block
+    (the split coupling's fines solve) is scalar fields alone: FGMRES on ILU of the whole system."""
     s = case.solver
     opts: Dict[str, object] = {
         "ksp_type": "fgmres", "ksp_rtol": s.fieldsplit_rtol, "ksp_atol": 0.0, "ksp_max_it": s.fieldsplit_max_iterations,
         "ksp_gmres_restart": s.fieldsplit_max_iterations, "ksp_gmres_modifiedgramschmidt": True,
-        "snes_max_linear_solve_fail": s.max_iterations + 1,
+        "snes_max_linear_solve_fail": s.max_iterations + 1}
+    if not has_flow(model):
+        opts.update({"pc_type": "bjacobi", "sub_pc_type": "ilu"})
+        return opts
+    opts.update({
         "pc_type": "fieldsplit", "pc_fieldsplit_type": "multiplicative",
         "fieldsplit_flow_ksp_type": "preonly", "fieldsplit_flow_pc_type": "fieldsplit",
         "fieldsplit_flow_pc_fieldsplit_type": "schur", "fieldsplit_flow_pc_fieldsplit_schur_fact_type": "full",
         "fieldsplit_flow_fieldsplit_u_ksp_type": "preonly",
         "fieldsplit_flow_fieldsplit_p_ksp_type": "preonly", "fieldsplit_flow_fieldsplit_p_pc_type": "bjacobi",
         "fieldsplit_flow_fieldsplit_p_sub_pc_type": "ilu",
-    }
+    })
     # the velocity block by ILU (block Jacobi in parallel): on the drum's first 0.2 s it took 25 and 54 FGMRES
     # iterations a Newton step on 348 and 1328 cells, where one BoomerAMG V-cycle took 126 and 111 and GAMG
     # 173 (benchmarks/krylov.py); set fieldsplit_flow_fieldsplit_u_pc_type hypre for AMG
@@ -69,12 +78,10 @@ def _global_is(comm, owned_local: np.ndarray, start: int) -> PETSc.IS:
 
 
 class BlockPreconditioner:
-    """Sets the fieldsplit of a NonlinearSolver's KSP: the splits' index sets at construction, the flow
+    """For a model with the flow block (has_flow), sets the fieldsplit of a NonlinearSolver's KSP: the splits' index sets at construction, the flow
     block's inner Schur split and its S_p at the first Jacobian, S_p again at every Jacobian."""
 
     def __init__(self, model, ksp: PETSc.KSP, J: PETSc.Mat):
-        if not all(f in model.fields for f in FLOW):
-            raise ValueError("solver.linear_solver fieldsplit needs the flow block (u and p)")
         self.model, self.ksp, self.J = model, ksp, J
         comm = model.mesh.comm
         imap, bs = model.W.dofmap.index_map, model.W.dofmap.index_map_bs

@@ -135,15 +135,17 @@ class NonlinearSolver:
         merged = dict(DEFAULT_OPTIONS)
         merged.update({"snes_atol": case.solver.atol, "snes_rtol": case.solver.rtol,
                        "snes_max_it": case.solver.max_iterations})
-        self.reuse = case.solver.reuse_factorisation
+        krylov = case.solver.linear_solver == "fieldsplit"
+        # reuse_factorisation is the direct path's: the Krylov path has no LU to keep
+        self.reuse = case.solver.reuse_factorisation and not krylov
         if self.reuse:          # Newton-Krylov on the last LU (refactored by _jacobian when GMRES slows)
             merged.update({"ksp_type": "gmres", "ksp_rtol": case.solver.krylov_rtol, "ksp_atol": 0.0,
                            "ksp_max_it": case.solver.krylov_max_iterations,
                            "ksp_gmres_restart": case.solver.krylov_max_iterations,
                            "snes_max_linear_solve_fail": case.solver.max_iterations + 1})
-        self.krylov = case.solver.linear_solver == "fieldsplit"
-        if self.krylov:         # FGMRES with the fields' block preconditioner (block_preconditioner.py)
+        if krylov:              # FGMRES with the fields' block preconditioner (block_preconditioner.py)
             merged.update(block_preconditioner.options(model, case))
+        self.direct = not krylov
         self.refactor_iterations = case.solver.refactor_iterations
         self._refactor = True
         self.factorisations = 0
@@ -174,7 +176,8 @@ class NonlinearSolver:
         self._field_blocks = [(model.owned_dofs(f), field_scale[f]) for f in model.fields]
         self.snes.setConvergenceTest(self._converged)
         self.snes.getKSP().setFromOptions()
-        self.blocks = BlockPreconditioner(model, self.snes.getKSP(), self.jacobian.mat) if self.krylov else None
+        self.blocks = BlockPreconditioner(model, self.snes.getKSP(), self.jacobian.mat) \
+            if krylov and block_preconditioner.has_flow(model) else None
         self.options = merged
         self.divergence_test = True            # off: only max_iterations ends a non-converging Newton
         self._prefix = prefix
@@ -287,7 +290,7 @@ class NonlinearSolver:
         refactor = self._refactor or not self.reuse
         if self.reuse:          # read by SNES right after this callback returns
             _set_lag_preconditioner(snes, -2 if refactor else -1)
-        self.factorisations += refactor
+        self.factorisations += refactor and self.direct
         self._refactor = False
 
     def solve(self) -> SolveResult:

@@ -43,3 +43,22 @@ def test_the_drum_takes_the_same_steps_on_either_path(tmp_path):
     assert krylov["lu_factorisations"] == 0 and 0 < krylov["krylov_iterations"] <= 40 * krylov["newton_iterations_total"]
     for name in ("u", "p", "theta", "phi"):
         assert relative_difference(fd[name], fk[name]) <= 1e-4, name
+
+
+def test_the_split_coupling_runs_its_fines_solve_on_the_krylov_path(tmp_path):
+    """With segregation and the split coupling (the default) the fines solve has no flow block: FGMRES on
+    ILU of its system. The coarse segregation drum's first 0.1 s takes the direct path's steps and Newton
+    iterations, no LU, and conserves the fines to the Newton tolerance (atol 1e-6; measured 4.9e-10)."""
+    runs = {}
+    for path in ("direct", "fieldsplit"):
+        out = tmp_path / path
+        run_cli(["run", CASES / "drum.yaml", "--out", out, "--quiet", "--set", "time.end_time=0.1",
+                 "--set", "scene.mesh.size=0.015", "--set", "scene.mesh.surface_size=null",
+                 "--set", "physics.segregation=true", "--set", "material.fine_diameter=0.45e-3",
+                 "--set", "material.coarse_diameter=0.9e-3", "--set", f"solver.linear_solver={path}"], cwd=tmp_path)
+        runs[path] = json.loads((out / "summary.json").read_text())
+    direct, krylov = runs["direct"], runs["fieldsplit"]
+    assert krylov["status"] == "completed"
+    assert (krylov["steps"], krylov["newton_iterations_total"]) == (direct["steps"], direct["newton_iterations_total"])
+    assert krylov["lu_factorisations"] == 0 and krylov["krylov_iterations"] > 0
+    assert abs(krylov["fines_volume"]["relative_error"]) < 1e-6
